@@ -1,0 +1,6 @@
+"""Figures. Every function draws data it is handed on a matplotlib ``Axes`` and
+returns that ``Axes``; nothing here trains, steps or plans anything.
+
+The functions live in small topic modules and are re-exported here, so course
+material writes ``from rlnav_edu.plotting import plot_map``.
+"""
