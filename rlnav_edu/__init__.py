@@ -17,4 +17,4 @@ __all__ = [
     "save_map",
 ]
 
-from rlnav_edu import worlds as _worlds  # noqa: E402,F401  (registers the environments)
+from rlnav_edu import worlds as _worlds  # noqa: F401  (registers the environments)
