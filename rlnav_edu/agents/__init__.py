@@ -1,0 +1,51 @@
+"""Learners. Agents see integers and arrays only; they never import :mod:`rlnav_edu.worlds`.
+
+:data:`ALGORITHMS` maps each registry name (the CLI's ``--algo``, a saved file's
+``__algo__``) to its class; every algorithm family adds its classes here, one
+line each. :func:`load_agent` reads any saved agent and returns the right class.
+"""
+
+from __future__ import annotations
+
+import os
+
+from rlnav_edu.agents.base import Agent, load_npz, save_npz
+from rlnav_edu.agents.tabular import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
+
+#: Registry name -> agent class.
+ALGORITHMS: dict[str, type[Agent]] = {
+    QLearning.algo: QLearning,
+    Sarsa.algo: Sarsa,
+    ExpectedSarsa.algo: ExpectedSarsa,
+    DoubleQLearning.algo: DoubleQLearning,
+}
+
+
+def load_agent(path: str | os.PathLike, seed: int | None = None) -> Agent:
+    """Load a saved agent of any registered algorithm (dispatch on the file's ``__algo__``).
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not a readable agent file, or its algorithm is not in :data:`ALGORITHMS`.
+    """
+    algo, _, _ = load_npz(path)
+    if algo not in ALGORITHMS:
+        raise ValueError(f"{path}: holds an agent of unknown algorithm {algo!r}; known: "
+                         f"{', '.join(sorted(ALGORITHMS))}")
+    return ALGORITHMS[algo].load(path, seed=seed)
+
+
+__all__ = [
+    "ALGORITHMS",
+    "Agent",
+    "DoubleQLearning",
+    "ExpectedSarsa",
+    "QLearning",
+    "Sarsa",
+    "load_agent",
+    "load_npz",
+    "save_npz",
+]
