@@ -10,7 +10,17 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 #: id -> (entry point, max_episode_steps, kwargs). Tests iterate over this table.
-PRESETS: dict[str, tuple[str, int | None, dict]] = {}
+PRESETS: dict[str, tuple[str, int | None, dict]] = {
+    # Grid worlds (rlnav_edu.worlds.grid). Time limits are far above what the book's
+    # learning curves need, so truncation only stops a policy that loops forever.
+    "rlnav_edu/CliffWalking-v0": ("rlnav_edu.worlds.grid:GridWorld", 1000, {"map": "cliff"}),
+    "rlnav_edu/WindyGridworld-v0": ("rlnav_edu.worlds.grid:GridWorld", 10_000, {"map": "windy"}),
+    "rlnav_edu/FourRooms-v0": ("rlnav_edu.worlds.grid:GridWorld", 10_000, {"map": "four-rooms"}),
+    "rlnav_edu/FrozenLake4x4-v0": ("rlnav_edu.worlds.grid:GridWorld", 100, {
+        "map": "frozen-4x4", "slip": 2 / 3, "slip_model": "perpendicular",
+        "rewards": {"step": 0.0, "goal": 1.0, "hazard": 0.0}}),  # = gymnasium's FrozenLake-v1
+    "rlnav_edu/Grid-v0": ("rlnav_edu.worlds.grid:GridWorld", 10_000, {}),  # needs map=
+}
 
 
 def _register_all() -> None:
