@@ -1,0 +1,377 @@
+"""Training, evaluation and comparison loops, returning tidy ``pandas`` frames.
+
+Every later algorithm reuses these three functions; they talk to agents only
+through the protocol of :mod:`rlnav_edu.agents.base` (``start`` / ``step`` /
+``end`` / ``greedy``) and to environments only through gymnasium's API.
+
+One row per episode, with the columns
+
+============  ============================================================
+``episode``   0, 1, 2, ... (int)
+``return``    undiscounted sum of rewards :math:`\\sum_t R_{t+1}` (float)
+``length``    environment steps in the episode (int)
+``success``   ``info["is_success"]`` after the episode's last step, a nullable
+              boolean: ``<NA>`` where the env does not report it (gymnasium's
+              own toy-text envs, for example, have no notion of success, and
+              guessing one from the reward would be wrong on some of them)
+``collision`` True if ``info["collision"]`` was True at any step of the
+              episode; False where the env does not report it
+``seed``      the seed given to the first ``env.reset`` (nullable int)
+============  ============================================================
+
+plus any items of ``agent.episode_stats()`` when the agent has that method
+(DQN reports ``loss``, ``q_mean``, ``epsilon``).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+import sys
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+
+from rlnav_edu.stats import mean_ci
+
+__all__ = [
+    "EVAL_MAX_STEPS",
+    "ComparisonInterrupted",
+    "compare",
+    "evaluate",
+    "greedy_rollout",
+    "summarize",
+    "time_limit",
+    "train",
+]
+
+#: Step cap of one evaluation episode on an env without a time limit.
+EVAL_MAX_STEPS = 1000
+
+COLUMNS = ["episode", "return", "length", "success", "collision", "seed"]
+
+
+def _progress(total: int, description: str, enabled: bool | None):
+    """A tqdm bar, or None. ``enabled=None``: on only when stderr is a terminal."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=description, leave=False, file=sys.stderr)
+
+
+def _frame(rows: dict[str, list], seed: int | None, extra: list[dict[str, Any]]) -> pd.DataFrame:
+    n = len(rows["return"])
+    frame = pd.DataFrame({
+        "episode": np.arange(n, dtype=np.int64),
+        "return": np.asarray(rows["return"], dtype=float),
+        "length": np.asarray(rows["length"], dtype=np.int64),
+        "success": pd.array(rows["success"], dtype="boolean"),
+        "collision": np.asarray(rows["collision"], dtype=bool),
+        "seed": pd.array([seed] * n, dtype="Int64"),
+    })
+    if extra:
+        stats = pd.DataFrame(extra)
+        for column in stats.columns:
+            if column in frame.columns:
+                raise ValueError(f"agent.episode_stats() returned {column!r}, which is a reserved "
+                                 f"column of the episode frame ({', '.join(COLUMNS)})")
+            frame[column] = stats[column].to_numpy()
+    return frame
+
+
+def train(agent, env: gym.Env, episodes: int | None = None, *, steps: int | None = None,
+          seed: int | None = None, progress: bool | None = False) -> pd.DataFrame:
+    """Train ``agent`` on ``env`` online; one row per episode (see the module docstring).
+
+    Stops after ``episodes`` episodes or ``steps`` environment steps, whichever
+    comes first. When the step budget ends an episode early, that partial episode
+    is a row too, closed with ``agent.end(reward, obs, terminated=False)`` (it was
+    truncated, so the agent bootstraps). The returns are the *online* returns,
+    exploration included: the quantity of Sutton & Barto's Figure 6.4.
+
+    Parameters
+    ----------
+    agent : Agent
+        Anything with ``start``, ``step`` and ``end``; its generator is left alone.
+    env : gymnasium.Env
+    episodes : int, optional
+        Number of episodes. At least one of ``episodes`` and ``steps`` is needed.
+    steps : int, optional
+        Budget of environment steps.
+    seed : int, optional
+        Passed to ``env.reset(seed=seed)`` for the first episode only; later
+        episodes call ``env.reset()`` and continue the env's generator.
+    progress : bool or None
+        Show a tqdm bar over episodes (None: only when stderr is a terminal).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``episode, return, length, success, collision, seed`` (+ agent stats).
+    """
+    if episodes is None and steps is None:
+        raise ValueError("train needs episodes=, steps= or both; got neither")
+    for name, value in (("episodes", episodes), ("steps", steps)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer))
+                                  or value < 0):
+            raise ValueError(f"train: {name} must be a non-negative integer, got {value!r}")
+    max_episodes = math.inf if episodes is None else int(episodes)
+    budget = math.inf if steps is None else int(steps)
+    stats = getattr(agent, "episode_stats", None)
+    rows: dict[str, list] = {"return": [], "length": [], "success": [], "collision": []}
+    extra: list[dict[str, Any]] = []
+    bar = _progress(int(episodes) if episodes is not None else 0, "train", progress)
+    env_step, agent_step = env.step, agent.step
+    total_steps = 0
+    episode = 0
+    while episode < max_episodes and total_steps < budget:
+        obs, info = env.reset(seed=seed) if episode == 0 else env.reset()
+        action = agent.start(obs)
+        episode_return = 0.0
+        length = 0
+        collided = False
+        while True:
+            obs, reward, terminated, truncated, info = env_step(action)
+            episode_return += reward
+            length += 1
+            if info.get("collision"):
+                collided = True
+            if terminated or truncated:
+                agent.end(reward, obs, terminated)
+                break
+            if total_steps + length >= budget:
+                agent.end(reward, obs, False)
+                break
+            action = agent_step(reward, obs)
+        total_steps += length
+        success = info.get("is_success", pd.NA)
+        rows["return"].append(float(episode_return))
+        rows["length"].append(length)
+        rows["success"].append(pd.NA if success is pd.NA else bool(success))
+        rows["collision"].append(collided)
+        if stats is not None:
+            extra.append(dict(stats()))
+        episode += 1
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return _frame(rows, seed, extra)
+
+
+def time_limit(env: gym.Env) -> int | None:
+    """The env's ``max_episode_steps`` (a ``TimeLimit`` wrapper or its spec), or None."""
+    current = env
+    while current is not None:
+        if isinstance(current, gym.wrappers.TimeLimit):
+            return int(current._max_episode_steps)
+        current = getattr(current, "env", None)
+    spec = getattr(env, "spec", None)
+    return None if spec is None or spec.max_episode_steps is None else int(spec.max_episode_steps)
+
+
+def evaluate(agent, env: gym.Env, episodes: int, seed: int | None = None, *,
+             max_steps: int = EVAL_MAX_STEPS) -> pd.DataFrame:
+    """Run the greedy policy ``agent.greedy`` for ``episodes`` episodes, without learning.
+
+    Episodes end at termination, at the env's own time limit, or after
+    ``max_steps`` steps where the env has no time limit (the cap of a policy
+    that loops forever). Ties are broken by the agent's generator. Same columns
+    as :func:`train`; ``seed`` goes to the first ``env.reset`` only.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 0:
+        raise ValueError(f"evaluate: episodes must be a non-negative integer, got {episodes!r}")
+    cap = max_steps if time_limit(env) is None else math.inf
+    rows: dict[str, list] = {"return": [], "length": [], "success": [], "collision": []}
+    for episode in range(int(episodes)):
+        obs, info = env.reset(seed=seed) if episode == 0 else env.reset()
+        episode_return, length, collided = 0.0, 0, False
+        while True:
+            obs, reward, terminated, truncated, info = env.step(agent.greedy(obs))
+            episode_return += reward
+            length += 1
+            collided = collided or bool(info.get("collision", False))
+            if terminated or truncated or length >= cap:
+                break
+        success = info.get("is_success", pd.NA)
+        rows["return"].append(float(episode_return))
+        rows["length"].append(length)
+        rows["success"].append(pd.NA if success is pd.NA else bool(success))
+        rows["collision"].append(collided)
+    return _frame(rows, seed, [])
+
+
+def greedy_rollout(agent, env: gym.Env, seed: int | None = None,
+                   max_steps: int = EVAL_MAX_STEPS) -> dict[str, Any]:
+    """One greedy episode, recorded: the path a policy takes (for plotting it on a map).
+
+    Returns
+    -------
+    dict
+        ``observations`` (list, the start included), ``actions``, ``rewards``,
+        ``return``, ``terminated``, ``truncated``, ``success`` (or ``pd.NA``),
+        ``collisions`` (number of steps with ``info["collision"]``).
+    """
+    obs, info = env.reset(seed=seed)
+    limit = time_limit(env)
+    cap = max_steps if limit is None else min(limit, max_steps)
+    observations, actions, rewards = [obs], [], []
+    collisions = 0
+    terminated = truncated = False
+    while not (terminated or truncated) and len(actions) < cap:
+        action = agent.greedy(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(float(reward))
+        collisions += bool(info.get("collision", False))
+    return {"observations": observations, "actions": actions, "rewards": rewards,
+            "return": float(sum(rewards)), "terminated": bool(terminated),
+            "truncated": bool(truncated) or not terminated, "success": info.get("is_success", pd.NA),
+            "collisions": collisions}
+
+
+# ==================================================================== compare
+class ComparisonInterrupted(KeyboardInterrupt):
+    """``compare`` was interrupted (Ctrl-C); :attr:`frame` holds the runs that finished."""
+
+    def __init__(self, frame: pd.DataFrame, finished: int, total: int) -> None:
+        super().__init__(f"comparison interrupted after {finished} of {total} runs")
+        self.frame = frame
+        self.finished = finished
+        self.total = total
+
+
+def _run_one(name: str, factory: Callable, env_id: str, env_kwargs: dict, seed: int,
+             episodes: int) -> pd.DataFrame:
+    """One (algorithm, seed) run: a fresh env and agent, trained online. Module-level: picklable."""
+    import rlnav_edu  # noqa: F401  (registers the rlnav_edu/ envs in a fresh worker process)
+
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        agent = factory(env, seed)
+        frame = train(agent, env, episodes, seed=seed)
+    finally:
+        env.close()
+    frame.insert(0, "algo", name)
+    frame.insert(1, "world", env_id)
+    return frame
+
+
+def _seed_list(seeds: int | Iterable[int]) -> list[int]:
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds <= 0:
+            raise ValueError(f"compare: seeds must be a positive count or a list of seeds, got {seeds}")
+        return list(range(int(seeds)))
+    seed_list = [int(seed) for seed in seeds]
+    if not seed_list:
+        raise ValueError("compare: the list of seeds is empty")
+    if len(set(seed_list)) != len(seed_list):
+        raise ValueError(f"compare: seeds must be distinct, got {seed_list}")
+    return seed_list
+
+
+def summarize(frame: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
+    """Per algorithm: mean and t confidence interval across seeds of each seed's mean.
+
+    Each seed is one independent sample (its mean over episodes); the interval
+    is Student's t with ``n_seeds - 1`` degrees of freedom
+    (:func:`rlnav_edu.stats.mean_ci`). Columns: ``algo, seeds, episodes,
+    return_mean, return_ci_low, return_ci_high, length_mean, success_rate,
+    collision_rate`` (``success_rate`` is NaN where success is not reported).
+    """
+    rows = []
+    for algo, group in frame.groupby("algo", sort=False):
+        per_seed = group.groupby("seed", sort=True).agg(
+            ret=("return", "mean"), length=("length", "mean"),
+            collision=("collision", "mean"))
+        success = group.groupby("seed", sort=True)["success"].apply(
+            lambda s: float(s.astype("Float64").mean()) if s.notna().any() else math.nan)
+        mean, low, high = mean_ci(per_seed["ret"].to_numpy(), confidence)
+        rows.append({"algo": algo, "seeds": len(per_seed),
+                     "episodes": int(group.groupby("seed").size().max()),
+                     "return_mean": mean, "return_ci_low": low, "return_ci_high": high,
+                     "length_mean": float(per_seed["length"].mean()),
+                     "success_rate": float(np.nanmean(success)) if success.notna().any() else math.nan,
+                     "collision_rate": float(per_seed["collision"].mean())})
+    return pd.DataFrame(rows)
+
+
+def compare(agents: Mapping[str, Callable], env_id: str, seeds: int | Iterable[int], episodes: int,
+            executor: concurrent.futures.Executor | None = None, env_kwargs: dict | None = None, *,
+            progress: bool | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Train every algorithm on ``env_id`` with every seed; tidy results and a summary.
+
+    Parameters
+    ----------
+    agents : mapping of str to callable
+        Name -> factory ``f(env, seed) -> agent``. Factories must be picklable for
+        process pools and Dask (a module-level function or ``functools.partial``).
+    env_id : str
+        A gymnasium id; each run builds its own env with ``gymnasium.make``.
+    seeds : int or iterable of int
+        ``n`` means seeds ``0 .. n-1``. The seed builds the agent and seeds the env.
+    episodes : int
+        Training episodes per run.
+    executor : concurrent.futures.Executor, optional
+        Where runs execute: None runs them in this process, one after the other;
+        a ``ProcessPoolExecutor`` spreads them over cores; ``client.get_executor()``
+        of a Dask ``distributed.Client`` over a cluster. Every run depends only on
+        its (factory, seed), so the results are identical whichever executor ran them.
+    env_kwargs : dict, optional
+        Keyword arguments of ``gymnasium.make``.
+    progress : bool or None
+        tqdm bar over runs (None: only when stderr is a terminal).
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        Columns ``algo, world`` + :func:`train`'s, sorted by algorithm (in the
+        order given) then seed.
+    summary : pandas.DataFrame
+        :func:`summarize` of ``frame``.
+
+    Raises
+    ------
+    ComparisonInterrupted
+        On Ctrl-C; its ``frame`` holds the finished runs.
+    """
+    if not agents:
+        raise ValueError("compare: no agents given; expected a mapping name -> factory(env, seed)")
+    seed_list = _seed_list(seeds)
+    env_kwargs = dict(env_kwargs or {})
+    jobs = [(name, factory, seed) for name, factory in agents.items() for seed in seed_list]
+    results: dict[int, pd.DataFrame] = {}
+    bar = _progress(len(jobs), "compare", progress)
+    futures: dict = {}
+    try:
+        if executor is None:
+            for index, (name, factory, seed) in enumerate(jobs):
+                results[index] = _run_one(name, factory, env_id, env_kwargs, seed, episodes)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            futures = {executor.submit(_run_one, name, factory, env_id, env_kwargs, seed, episodes): index
+                       for index, (name, factory, seed) in enumerate(jobs)}
+            for future in concurrent.futures.as_completed(futures):
+                results[futures[future]] = future.result()
+                if bar is not None:
+                    bar.update(1)
+    except KeyboardInterrupt:
+        for future in futures:
+            future.cancel()
+        finished = [results[index] for index in sorted(results)]
+        frame = pd.concat(finished, ignore_index=True) if finished else pd.DataFrame(
+            columns=["algo", "world", *COLUMNS])
+        raise ComparisonInterrupted(frame, len(finished), len(jobs)) from None
+    finally:
+        if bar is not None:
+            bar.close()
+    frame = pd.concat([results[index] for index in range(len(jobs))], ignore_index=True)
+    return frame, summarize(frame)
