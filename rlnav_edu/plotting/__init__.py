@@ -4,3 +4,5 @@ returns that ``Axes``; nothing here trains, steps or plans anything.
 The functions live in small topic modules and are re-exported here, so course
 material writes ``from rlnav_edu.plotting import plot_map``.
 """
+
+from rlnav_edu.plotting.curves import moving_average, plot_learning_curves, plot_summary  # noqa: F401
