@@ -1,0 +1,56 @@
+"""numpy deep learning, small enough to read: layers, networks, losses, optimisers, gradient checks.
+
+Nothing here needs torch; tests compare against it where it is installed.
+"""
+
+from rlnav_edu.nn.gradcheck import grad_check, numerical_gradient, relative_error
+from rlnav_edu.nn.layers import (
+    Conv1d,
+    DuelingHead,
+    Flatten,
+    Layer,
+    Linear,
+    ReLU,
+    dueling_backward,
+    dueling_forward,
+    linear_backward,
+    linear_forward,
+    relu_backward,
+    relu_forward,
+)
+from rlnav_edu.nn.losses import LOSSES, huber_loss, mse_loss
+from rlnav_edu.nn.network import MLP, Network, Sequential, TwoStreamNet, build_network
+from rlnav_edu.nn.optim import SGD, Adam, Optimizer, RMSProp, StepLR, clip_grad_norm, flush_subnormals
+
+__all__ = [
+    "LOSSES",
+    "MLP",
+    "SGD",
+    "Adam",
+    "Conv1d",
+    "DuelingHead",
+    "Flatten",
+    "Layer",
+    "Linear",
+    "Network",
+    "Optimizer",
+    "RMSProp",
+    "ReLU",
+    "Sequential",
+    "StepLR",
+    "TwoStreamNet",
+    "build_network",
+    "clip_grad_norm",
+    "dueling_backward",
+    "dueling_forward",
+    "flush_subnormals",
+    "grad_check",
+    "huber_loss",
+    "linear_backward",
+    "linear_forward",
+    "mse_loss",
+    "numerical_gradient",
+    "relative_error",
+    "relu_backward",
+    "relu_forward",
+]

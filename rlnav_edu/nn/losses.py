@@ -1,0 +1,95 @@
+r"""Regression losses for Q-learning, each returning (mean loss, gradient).
+
+Both take the predictions ``pred`` (e.g. :math:`Q(s_i, a_i)`, shape (N,)) and the
+``target`` (the TD targets :math:`y_i`, treated as constants), and optionally
+per-sample ``weights`` (importance-sampling weights of prioritized replay,
+Schaul et al. 2016). They compute in the dtype of ``pred`` (float32 stays float32).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["LOSSES", "huber_loss", "mse_loss"]
+
+
+def _check(pred, target, weights):
+    pred = np.asarray(pred)
+    target = np.asarray(target, dtype=pred.dtype)
+    if pred.shape != target.shape:
+        raise ValueError(f"pred and target must have the same shape, got {pred.shape} and {target.shape}")
+    if weights is not None:
+        weights = np.asarray(weights, dtype=pred.dtype)
+        if weights.shape != pred.shape:
+            raise ValueError(f"weights must have the shape of pred {pred.shape}, got {weights.shape}")
+    return pred, target, weights
+
+
+def mse_loss(pred, target, weights=None):
+    r"""Mean squared error and its gradient (seed S0, Algorithm 1 line 14).
+
+    .. math::
+        L = \frac{1}{N}\sum_i w_i (q_i - y_i)^2, \qquad
+        \frac{\partial L}{\partial q_i} = \frac{2}{N} w_i (q_i - y_i)
+
+    Parameters
+    ----------
+    pred, target : ndarray, shape (N,) (any shape works; the mean is over all entries)
+    weights : ndarray of the same shape, optional (all ones if None)
+
+    Returns
+    -------
+    loss : scalar of ``pred.dtype``
+    grad : ndarray like ``pred``, :math:`\partial L/\partial q`
+    """
+    pred, target, weights = _check(pred, target, weights)
+    diff = pred - target
+    scale = 2.0 / diff.size
+    if weights is None:
+        return np.mean(diff * diff), diff * scale
+    return np.mean(weights * diff * diff), (weights * diff) * scale
+
+
+def huber_loss(pred, target, delta=1.0, weights=None):
+    r"""Huber loss (Huber 1964) and its gradient; with ``delta=1`` it is ``torch.nn.SmoothL1Loss()``.
+
+    Quadratic for small errors, linear for large ones, so one wild target
+    cannot produce a huge gradient (the error clipping of Mnih et al. 2015; the
+    SmoothL1 of seed S1 eq. 44). With :math:`d_i = q_i - y_i`:
+
+    .. math::
+        \ell_\delta(d) = \begin{cases} \tfrac12 d^2 & |d| \le \delta \\
+                                      \delta\,(|d| - \tfrac12\delta) & |d| > \delta \end{cases},
+        \qquad L = \frac1N \sum_i w_i\,\ell_\delta(d_i), \qquad
+        \frac{\partial L}{\partial q_i} = \frac{w_i}{N}\,\operatorname{clip}(d_i, -\delta, \delta)
+
+    (``SmoothL1Loss(beta)`` equals :math:`\ell_\beta / \beta`; the two agree at 1.)
+
+    Parameters
+    ----------
+    pred, target : ndarray, shape (N,)
+    delta : float, default 1.0
+    weights : ndarray of the same shape, optional
+
+    Returns
+    -------
+    loss : scalar of ``pred.dtype``
+    grad : ndarray like ``pred``
+    """
+    if not delta > 0:
+        raise ValueError(f"delta must be positive, got {delta}")
+    pred, target, weights = _check(pred, target, weights)
+    diff = pred - target
+    abs_diff = np.abs(diff)
+    quadratic = np.minimum(abs_diff, delta)
+    # 0.5 q^2 + delta (|d| - q): equals 0.5 d^2 inside, delta (|d| - delta/2) outside.
+    elementwise = 0.5 * quadratic * quadratic + delta * (abs_diff - quadratic)
+    grad = np.clip(diff, -delta, delta)
+    grad *= 1.0 / diff.size
+    if weights is None:
+        return np.mean(elementwise), grad
+    grad *= weights
+    return np.mean(weights * elementwise), grad
+
+
+LOSSES = {"huber": huber_loss, "mse": mse_loss}
