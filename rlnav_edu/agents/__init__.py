@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 
 from rlnav_edu.agents.base import Agent, load_npz, save_npz
+from rlnav_edu.agents.linear import LinearQLearning, LinearSarsa
 from rlnav_edu.agents.tabular import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
 
 #: Registry name -> agent class.
@@ -18,6 +19,8 @@ ALGORITHMS: dict[str, type[Agent]] = {
     Sarsa.algo: Sarsa,
     ExpectedSarsa.algo: ExpectedSarsa,
     DoubleQLearning.algo: DoubleQLearning,
+    LinearSarsa.algo: LinearSarsa,
+    LinearQLearning.algo: LinearQLearning,
 }
 
 
@@ -43,6 +46,8 @@ __all__ = [
     "Agent",
     "DoubleQLearning",
     "ExpectedSarsa",
+    "LinearQLearning",
+    "LinearSarsa",
     "QLearning",
     "Sarsa",
     "load_agent",
