@@ -1,0 +1,453 @@
+"""Collision geometry for a disk-shaped robot on an occupancy grid.
+
+The robot's footprint is a disk of radius ``r`` [m] centred at its position
+``(x, y)``. It *collides* when the open disk overlaps an occupied cell or leaves
+the map (everything outside the map counts as occupied, as for the LiDAR):
+
+.. math::
+
+    \\text{collides}(p) \\iff d(p) < r, \\qquad
+    d(p) = \\min\\Bigl(\\min_{c\\ \\text{occupied}} \\lVert p - \\Pi_c(p) \\rVert,\\;
+    d_{\\partial}(p)\\Bigr),
+
+where :math:`\\Pi_c(p)` is the nearest point of cell rectangle ``c`` to ``p`` and
+:math:`d_{\\partial}(p)` the distance to the outside of the map (0 outside).
+Touching (``d = r``) is not a collision. For an axis-aligned cell with centre
+``(c_x, c_y)`` and half-size ``h`` the distance is exact and closed-form:
+
+.. math::
+
+    \\lVert p - \\Pi_c(p) \\rVert = \\sqrt{\\max(|p_x - c_x| - h, 0)^2 + \\max(|p_y - c_y| - h, 0)^2}.
+
+Functions here are pure geometry on arrays; per-map precomputation (padded grids,
+clearance bounds, connected components) is cached in ``map._cache``.
+
+* :func:`distance_to_obstacles` -- the exact distance above (capped), vectorised.
+* :func:`disk_collides` -- the disk-versus-cells test.
+* :func:`sweep_arc` -- a swept test along one motion command: sub-steps no longer
+  than ``min(r, resolution) / 2`` checked with the exact test, the first contact
+  then located by refinement; returns the last collision-free pose on the path.
+* :func:`inflate` -- configuration-space obstacles (cells whose centre collides).
+* :func:`free_components` / :func:`reachable` -- connected free space for the disk.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from rlnav_edu.maps import OccupancyMap
+
+__all__ = [
+    "cell_clearance_bounds",
+    "disk_collides",
+    "distance_to_obstacles",
+    "free_components",
+    "inflate",
+    "max_substep",
+    "reachable",
+    "sweep_arc",
+]
+
+Motion = Callable[[np.ndarray, float, float, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class _Window:
+    """Precomputation for exact distances within ``w`` cells (cached per map and ``w``).
+
+    ``occupied`` is the map flipped so that index ``[j, i]`` counts rows from the
+    *bottom* (``j`` grows with ``y``), padded by ``pad`` occupied cells on every
+    side (the outside of the map). ``di, dj`` are the ``(2w + 1)^2`` cell offsets
+    of the window, shape ``(1, K)``.
+    """
+
+    pad: int
+    occupied: np.ndarray
+    di: np.ndarray
+    dj: np.ndarray
+    cap: float
+
+
+def _padded_occupied(grid_map: OccupancyMap, pad: int) -> np.ndarray:
+    up = grid_map.occupied[::-1]
+    return np.pad(up, pad, mode="constant", constant_values=True)
+
+
+def _window(grid_map: OccupancyMap, w: int) -> _Window:
+    key = f"collision_window:{w}"
+    cached = grid_map._cache.get(key)
+    if cached is None:
+        offsets = np.arange(-w, w + 1)
+        dj, di = np.meshgrid(offsets, offsets, indexing="ij")
+        cached = _Window(pad=w + 1, occupied=_padded_occupied(grid_map, w + 1),
+                         di=di.reshape(1, -1), dj=dj.reshape(1, -1), cap=w * grid_map.resolution)
+        grid_map._cache[key] = cached
+    return cached
+
+
+def _check_radius(radius: float, name: str = "radius") -> float:
+    radius = float(radius)
+    if not math.isfinite(radius) or radius <= 0:
+        raise ValueError(f"{name} must be a positive number of metres, got {radius}")
+    return radius
+
+
+def distance_to_obstacles(grid_map: OccupancyMap, xy, max_distance: float) -> np.ndarray:
+    """Exact Euclidean distance [m] from points to the nearest occupied cell or the map's outside.
+
+    Parameters
+    ----------
+    grid_map : OccupancyMap
+    xy : array_like, shape (..., 2)
+        World positions [m].
+    max_distance : float
+        Cap [m]: the result is ``min(d(p), w * resolution)`` with
+        ``w = ceil(max_distance / resolution)``, so it is exact wherever
+        ``d(p) <= max_distance``.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``d(p)`` of the module docstring; 0 for points on or outside the map's
+        border and inside occupied cells.
+    """
+    max_distance = _check_radius(max_distance, "max_distance")
+    xy = np.asarray(xy, dtype=float)
+    if xy.shape[-1:] != (2,):
+        raise ValueError(f"xy must have shape (..., 2) of (x, y) positions, got {xy.shape}")
+    res = grid_map.resolution
+    window = _window(grid_map, max(1, math.ceil(max_distance / res - 1e-12)))
+    points = xy.reshape(-1, 2)
+    x0, x1, y0, y1 = grid_map.extent
+    x, y = points[:, 0], points[:, 1]
+    inside = (x > x0) & (x < x1) & (y > y0) & (y < y1)
+    fx = np.where(inside, (x - x0) / res, 0.0)
+    fy = np.where(inside, (y - y0) / res, 0.0)
+    col = np.minimum(np.floor(fx).astype(np.intp), grid_map.n_cols - 1)
+    row_up = np.minimum(np.floor(fy).astype(np.intp), grid_map.n_rows - 1)
+    u = (fx - col)[:, None]  # position inside the cell, in cells, [0, 1]
+    s = (fy - row_up)[:, None]
+    gap_x = np.maximum(np.maximum(window.di - u, u - window.di - 1.0), 0.0)
+    gap_y = np.maximum(np.maximum(window.dj - s, s - window.dj - 1.0), 0.0)
+    occupied = window.occupied[row_up[:, None] + window.pad + window.dj,
+                               col[:, None] + window.pad + window.di]
+    squared = np.where(occupied, gap_x * gap_x + gap_y * gap_y, np.inf).min(axis=1)
+    distance = np.minimum(res * np.sqrt(squared), window.cap)
+    distance[~inside] = 0.0
+    return distance.reshape(xy.shape[:-1])
+
+
+def disk_collides(grid_map: OccupancyMap, xy, radius: float) -> np.ndarray | bool:
+    """True where a disk of ``radius`` [m] centred at ``xy`` overlaps an occupied cell or the outside.
+
+    .. math:: \\text{collides}(p) \\iff d(p) < r
+
+    Parameters
+    ----------
+    xy : array_like, shape (..., 2)
+        Disk centres [m].
+    radius : float
+        Disk radius [m].
+
+    Returns
+    -------
+    bool or ndarray of bool, shape (...)
+    """
+    radius = _check_radius(radius)
+    result = distance_to_obstacles(grid_map, xy, radius) < radius
+    return bool(result) if result.ndim == 0 else result
+
+
+def cell_clearance_bounds(grid_map: OccupancyMap, cap: float) -> tuple[np.ndarray, int]:
+    """A lower bound [m] of the clearance of every point of each cell, capped at about ``cap``.
+
+    For cell ``a`` and occupied cell ``b`` at offset ``(Δi, Δj)`` cells, every point of
+    ``a`` is at least
+
+    .. math:: g(Δi, Δj) = \\Delta x \\sqrt{\\max(|Δi| - 1, 0)^2 + \\max(|Δj| - 1, 0)^2}
+
+    from ``b``; the bound is the minimum of ``g`` over occupied cells (and the
+    padded outside) within ``w = ceil(cap / resolution) + 1`` cells, capped at
+    ``w * resolution`` beyond. Occupied cells get 0.
+
+    Returns
+    -------
+    bounds : ndarray, shape (n_rows + 2 pad, n_cols + 2 pad)
+        Rows counted from the bottom (index ``[j + pad, i + pad]`` for the cell
+        ``i = floor((x - x0)/res)``, ``j = floor((y - y0)/res)``).
+    pad : int
+    """
+    res = grid_map.resolution
+    w = math.ceil(float(cap) / res - 1e-12) + 1
+    key = f"collision_clearance:{w}"
+    cached = grid_map._cache.get(key)
+    if cached is None:
+        pad = w
+        occupied = _padded_occupied(grid_map, 2 * pad)  # room for every shift
+        n_j, n_i = occupied.shape[0] - 2 * pad, occupied.shape[1] - 2 * pad
+        bounds = np.full((n_j, n_i), w * res)
+        shifts = sorted(((res * math.hypot(max(abs(i) - 1, 0), max(abs(j) - 1, 0)), j, i)
+                         for j in range(-w, w + 1) for i in range(-w, w + 1)), reverse=True)
+        for gap, j, i in shifts:  # largest gap first, so smaller gaps overwrite
+            if gap >= w * res:
+                continue
+            shifted = occupied[pad + j: pad + j + n_j, pad + i: pad + i + n_i]
+            bounds[shifted] = gap
+        bounds.setflags(write=False)
+        cached = (bounds, pad)
+        grid_map._cache[key] = cached
+    return cached
+
+
+class _DiskChecker:
+    """Scalar exact disk test for one map and radius (cached): the swept test's inner loop.
+
+    Cells are classified once with :func:`cell_clearance_bounds`: occupied (or
+    outside) cells collide, cells whose clearance bound is at least ``radius`` are
+    free, and for the rest (the cells near obstacles) the occupied cells that can
+    touch a disk centred in them -- only those bordering free space, since the
+    nearest occupied point of a free point lies on that border -- are kept as
+    rectangles ``(x_lo, x_hi, y_lo, y_hi)``. A query is then a few multiplications
+    in plain Python, much cheaper than numpy calls on a handful of points.
+    """
+
+    def __init__(self, grid_map: OccupancyMap, radius: float) -> None:
+        res = grid_map.resolution
+        self.radius = radius
+        self.squared_radius = radius * radius
+        self.res = res
+        self.x0, self.y0 = grid_map.origin
+        bounds, pad = cell_clearance_bounds(grid_map, radius)
+        self.pad = pad
+        self.bounds = bounds
+        occupied = _padded_occupied(grid_map, pad + 1)
+        interior = occupied[1:-1, 1:-1]
+        self.occupied = interior
+        border = interior & ~(occupied[:-2, 1:-1] & occupied[2:, 1:-1]
+                              & occupied[1:-1, :-2] & occupied[1:-1, 2:])
+        w = math.ceil(radius / res - 1e-12)
+        n_j, n_i = bounds.shape
+        self.near: dict[tuple[int, int], tuple[tuple[float, float, float, float], ...]] = {}
+        for j, i in zip(*np.nonzero((bounds < radius) & ~interior)):
+            rects = []
+            for jj in range(max(j - w, 0), min(j + w + 1, n_j)):
+                for ii in range(max(i - w, 0), min(i + w + 1, n_i)):
+                    if border[jj, ii]:
+                        x_lo = self.x0 + (ii - pad) * res
+                        y_lo = self.y0 + (jj - pad) * res
+                        rects.append((x_lo, x_lo + res, y_lo, y_lo + res))
+            self.near[int(j), int(i)] = tuple(rects)
+
+    def collides(self, x: float, y: float) -> bool:
+        """Exact test of one disk centre ``(x, y)`` [m] (same answer as :func:`disk_collides`)."""
+        i = math.floor((x - self.x0) / self.res) + self.pad
+        j = math.floor((y - self.y0) / self.res) + self.pad
+        bounds = self.bounds
+        if not (0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1]):
+            return True
+        if bounds[j, i] >= self.radius:
+            return False
+        if self.occupied[j, i]:
+            return True
+        for x_lo, x_hi, y_lo, y_hi in self.near[j, i]:
+            dx = x_lo - x if x < x_lo else (x - x_hi if x > x_hi else 0.0)
+            dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
+            if dx * dx + dy * dy < self.squared_radius:
+                return True
+        return False
+
+
+def _checker(grid_map: OccupancyMap, radius: float) -> _DiskChecker:
+    key = f"collision_checker:{radius!r}"
+    checker = grid_map._cache.get(key)
+    if checker is None:
+        checker = grid_map._cache[key] = _DiskChecker(grid_map, radius)
+    return checker
+
+
+def max_substep(radius: float, resolution: float) -> float:
+    """Longest sub-step [m] of the swept test: ``min(radius, resolution) / 2``.
+
+    A wall one cell thick is a forbidden band ``resolution + 2 radius`` wide for
+    the disk centre, so samples this close cannot jump over it.
+    """
+    return min(radius, resolution) / 2.0
+
+
+def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, radius: float, *,
+              motion: Motion | None = None, path_length: float | None = None,
+              tolerance: float = 1e-4) -> tuple[np.ndarray, bool, float]:
+    """Swept collision test of one motion command (v, ω) held for ``dt``.
+
+    The path ``p(τ) = motion(pose, v, ω, τ)``, ``0 <= τ <= dt``, is sampled at
+    sub-steps no longer than :func:`max_substep` and every sample gets the exact
+    disk test; at the first colliding sample the contact is bracketed and refined
+    until the bracket is shorter than ``tolerance`` [m] of path. The returned
+    pose is the last collision-free sample, which lies on the path.
+
+    Sampling can miss only a graze shallower than the sagitta of a sub-step,
+    :math:`s^2 / (8 \\min(r, \\rho))` (``ρ`` the path's radius of curvature) --
+    at most ``r / 32`` for a straight path -- and never a wall: a one-cell wall is
+    a band ``resolution + 2 r`` wide for the centre, wider than a sub-step.
+
+    A shortcut makes most calls cheap: if a lower bound of the start cell's
+    clearance (:func:`cell_clearance_bounds`) is at least ``radius + path_length``,
+    no point of the path (which stays within ``path_length`` of the start) can
+    collide, and only the end pose is computed.
+
+    Parameters
+    ----------
+    grid_map : OccupancyMap
+    pose : array_like, shape (3,)
+        Start pose ``(x, y, θ)`` [m, m, rad]; assumed collision-free (if it is
+        not, the start pose is returned with ``collided=True`` and time 0).
+    v, omega : float
+        Linear [m/s] and angular [rad/s] velocity.
+    dt : float
+        Duration [s].
+    radius : float
+        Footprint disk radius [m].
+    motion : callable, optional
+        ``motion(pose, v, omega, tau) -> poses`` broadcasting over an array
+        ``tau`` of shape (k,) to poses of shape (k, 3). Defaults to
+        :func:`rlnav_edu.kinematics.diff_drive_exact`.
+    path_length : float, optional
+        Length [m] (or an upper bound) of the centre's path; defaults to ``|v| dt``.
+    tolerance : float
+        Path length [m] to which the first contact is located.
+
+    Returns
+    -------
+    stop_pose : ndarray, shape (3,)
+        The end pose if no collision, else the last collision-free pose.
+    collided : bool
+    stop_time : float
+        ``τ`` [s] of ``stop_pose`` along the command.
+    """
+    if motion is None:
+        from rlnav_edu.kinematics import diff_drive_exact as motion
+    pose = np.asarray(pose, dtype=float)
+    length = abs(v) * dt if path_length is None else float(path_length)
+    res = grid_map.resolution
+    x0, y0 = grid_map.origin
+    x, y = float(pose[0]), float(pose[1])
+    bounds, pad = cell_clearance_bounds(grid_map, radius + length)
+    i = math.floor((x - x0) / res) + pad
+    j = math.floor((y - y0) / res) + pad
+    if 0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1] and bounds[j, i] >= radius + length:
+        return np.asarray(motion(pose, v, omega, dt), dtype=float), False, float(dt)
+    checker = _checker(grid_map, radius)
+    if checker.collides(x, y):
+        return pose.copy(), True, 0.0
+    n = max(1, math.ceil(length / max_substep(radius, res)))
+    times = np.linspace(0.0, dt, n + 1)[1:]
+    poses = np.asarray(motion(pose, v, omega, times), dtype=float).reshape(-1, 3)
+    k = _first_collision(checker, poses)
+    if k is None:
+        return poses[-1].copy(), False, float(dt)
+    free_time, free_pose = (0.0, pose.copy()) if k == 0 else (float(times[k - 1]), poses[k - 1])
+    hit_time = float(times[k])
+    speed = length / dt if dt > 0 else 0.0
+    while (hit_time - free_time) * speed > tolerance:
+        inner = np.linspace(free_time, hit_time, 9)[1:-1]
+        candidates = np.asarray(motion(pose, v, omega, inner), dtype=float).reshape(-1, 3)
+        first = _first_collision(checker, candidates)
+        first = inner.size if first is None else first
+        if first > 0:
+            free_time, free_pose = float(inner[first - 1]), candidates[first - 1]
+        if first < inner.size:
+            hit_time = float(inner[first])
+    return np.array(free_pose, dtype=float), True, free_time
+
+
+def _first_collision(checker: _DiskChecker, poses: np.ndarray) -> int | None:
+    for k, (x, y, _) in enumerate(poses.tolist()):
+        if checker.collides(x, y):
+            return k
+    return None
+
+
+# ================================================= configuration space
+def inflate(grid_map: OccupancyMap, radius: float) -> OccupancyMap:
+    """The map inflated by ``radius``: configuration-space obstacles for the disk.
+
+    A cell is occupied in the result when a disk of ``radius`` centred at the
+    cell's centre collides in ``grid_map`` (:func:`disk_collides`).
+    """
+    radius = _check_radius(radius)
+    rows, cols = np.indices(grid_map.shape)
+    x, y = grid_map.cell_to_world(rows, cols)
+    blocked = disk_collides(grid_map, np.stack([x, y], axis=-1), radius)
+    return grid_map.replace(occupied=blocked, name=f"{grid_map.name}-inflated-{radius:g}m",
+                            start=None, goal=None)
+
+
+def free_components(grid_map: OccupancyMap, radius: float) -> np.ndarray:
+    """Connected components of free space for a disk of ``radius`` (cached).
+
+    Nodes are the cell centres where the disk does not collide; two 4-adjacent
+    nodes are joined when the disk also fits at the midpoint between them. Since
+    ``d`` is 1-Lipschitz, the disk then clears the whole segment by at least
+    ``r - resolution / 4``, so the components are a (slightly generous) model of
+    reachability, not an exact one.
+
+    Returns
+    -------
+    ndarray of int, shape (n_rows, n_cols)
+        Component label ``0, 1, ...`` (largest first) per cell; -1 where blocked.
+    """
+    radius = _check_radius(radius)
+    key = f"collision_components:{radius!r}"
+    cached = grid_map._cache.get(key)
+    if cached is not None:
+        return cached
+    rows, cols = np.indices(grid_map.shape)
+    x, y = grid_map.cell_to_world(rows, cols)
+    centres = np.stack([x, y], axis=-1)
+    free = ~disk_collides(grid_map, centres, radius)
+    right = ~disk_collides(grid_map, (centres[:, :-1] + centres[:, 1:]) / 2, radius)
+    down = ~disk_collides(grid_map, (centres[:-1] + centres[1:]) / 2, radius)
+    right &= free[:, :-1] & free[:, 1:]
+    down &= free[:-1] & free[1:]
+    labels = np.full(grid_map.shape, -1, dtype=np.intp)
+    n_rows, n_cols = grid_map.shape
+    count = 0
+    for start in zip(*np.nonzero(free)):
+        if labels[start] >= 0:
+            continue
+        labels[start] = count
+        queue = deque([start])
+        while queue:
+            r, c = queue.popleft()
+            for nr, nc, open_ in ((r, c + 1, c + 1 < n_cols and right[r, c]),
+                                  (r, c - 1, c > 0 and right[r, c - 1]),
+                                  (r + 1, c, r + 1 < n_rows and down[r, c]),
+                                  (r - 1, c, r > 0 and down[r - 1, c])):
+                if open_ and labels[nr, nc] < 0:
+                    labels[nr, nc] = count
+                    queue.append((nr, nc))
+        count += 1
+    if count:  # relabel so that 0 is the largest component
+        sizes = np.bincount(labels[labels >= 0], minlength=count)
+        order = np.argsort(-sizes, kind="stable")
+        rank = np.empty(count, dtype=np.intp)
+        rank[order] = np.arange(count)
+        labels[labels >= 0] = rank[labels[labels >= 0]]
+    labels.setflags(write=False)
+    grid_map._cache[key] = labels
+    return labels
+
+
+def reachable(grid_map: OccupancyMap, radius: float, a, b) -> bool:
+    """True when points ``a`` and ``b`` (x, y) [m] lie in cells of the same free component."""
+    labels = free_components(grid_map, radius)
+    cells = [grid_map.world_to_cell(*np.asarray(p, dtype=float)[:2]) for p in (a, b)]
+    if not all(grid_map.in_bounds(*cell) for cell in cells):
+        return False
+    la, lb = labels[cells[0]], labels[cells[1]]
+    return bool(la >= 0 and la == lb)
