@@ -100,7 +100,7 @@ def tabular_model(P: ToyTextModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     bad = np.argwhere(np.abs(totals - 1.0) > 1e-9)
     if bad.size:
         s, a = bad[0]
-        raise ValueError(f"P[{s}][{a}] probabilities sum to {totals[s, a]!r}; expected 1")
+        raise ValueError(f"P[{s}][{a}] probabilities sum to {float(totals[s, a])!r}; expected 1")
     return next_state, weight, expected_reward
 
 
@@ -309,7 +309,7 @@ def _checked_cell(grid: OccupancyMap, cell, label: str) -> Cell:
     except (TypeError, ValueError):
         raise ValueError(f"{label}={cell!r}; expected a (row, col) pair of integers") from None
     if not grid.in_bounds(row, col):
-        raise ValueError(f"{label} cell {(row, col)} is outside the {grid.n_rows} x {grid.n_cols} map")
+        raise ValueError(f"{label} {(row, col)} is outside the {grid.n_rows} x {grid.n_cols} map")
     return row, col
 
 
