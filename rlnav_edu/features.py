@@ -42,8 +42,10 @@ __all__ = [
 
 #: Largest unhashed tile coder (number of weights per action) built without ``size=``.
 MAX_UNHASHED_FEATURES = 2**27
-#: Largest joint lookup table (rows) the single-observation fast path precomputes.
-_MAX_TABLE_ROWS = 2**16
+#: Largest lookup table (rows x tilings) of one dimension group in the fast path.
+_MAX_TABLE_ENTRIES = 2**18
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+_HASH_SHIFT = np.uint64(29)
 
 
 def box_bounds(space, low=None, high=None) -> tuple[np.ndarray, np.ndarray]:
@@ -260,7 +262,7 @@ class TileCoder(FeatureMap):
                                  "use fewer dimensions or tiles")
             self.n_features = self.size
             self._block = self.size // n
-            self._slot_base = np.arange(n, dtype=np.uint64) * np.uint64(self._block)
+            self._slot_base = np.arange(n, dtype=np.int64) * self._block
         # Scale to units of 1/n tile: q = floor((x - low) * n T / (high - low)).
         self._scale = n * T / (self.high - self.low)
         self._cap = float(n * T)
@@ -317,55 +319,67 @@ class TileCoder(FeatureMap):
         return array.astype(np.int64)
 
     def _build_fast_path(self) -> None:
-        """Precompute per-digit index contributions for the single-observation path.
+        """Precompute lookup tables for the single-observation path.
 
         With :math:`q_i = \\lfloor n u_i \\rfloor = n h_i + r_i`, the coordinate is
         :math:`c_{t,i} = h_i + [r_i + b_{t,i} \\ge n]` (minus :math:`T` when a wrapped
         coordinate passes the last tile). The bracket depends only on the digit
-        :math:`r_i` (and, for wrapped dimensions, whether :math:`h_i = T-1`), so a table
-        indexed by the digits gives every tiling's index at once.
+        :math:`r_i` (and, for a wrapped dimension, on whether :math:`h_i = T-1`), so a
+        table indexed by the digits of a group of dimensions holds that group's part
+        of every tiling's index. Dimensions are grouped so each table stays small
+        (one group, hence one lookup, for low-dimensional boxes).
         """
         n, T, d = self.n_tilings, self.tiles_per_dim, self.n_dims
         digits, contributions = [], []
         for i in range(d):
-            last_values = (0, 1) if self.wrap[i] else (0,)
             rows = []
-            for last in last_values:
+            for last in ((0, 1) if self.wrap[i] else (0,)):
                 for r in range(n):
-                    carry = (r + self.offsets[:, i]) >= n
-                    c = carry.astype(np.int64) - (T * carry if last else 0)
-                    rows.append(c * self._strides[i])
+                    carry = ((r + self.offsets[:, i]) >= n).astype(np.int64)
+                    rows.append((carry - T * carry * last) * self._strides[i])
             digits.append(len(rows))
             contributions.append(np.array(rows, dtype=np.int64))
-        self._digit_radix = [int(np.prod(digits[:i], dtype=np.float64)) for i in range(d)]
-        n_rows = int(np.prod(digits, dtype=np.float64))
-        self._dims = [(float(self.low[i]), float(self._scale[i]), bool(self.wrap[i]),
-                       int(self._strides[i]), self._digit_radix[i]) for i in range(d)]
-        if n_rows <= _MAX_TABLE_ROWS:
-            # row = sum_i digit_i * radix_i; entry = tiling base + sum_i contribution_i[digit_i]
-            rows = np.arange(n_rows)
-            table = np.broadcast_to(self._tiling_base, (n_rows, n)).copy()
-            for i in range(d):
-                table += contributions[i][(rows // self._digit_radix[i]) % digits[i]]
-            self._table = table
-            self._contributions = None
-        else:
-            self._table = None
-            self._contributions = contributions
+        groups: list[list[int]] = [[]]
+        n_rows = 1
+        for i in range(d):
+            if groups[-1] and n_rows * digits[i] * n > _MAX_TABLE_ENTRIES:
+                groups.append([])
+                n_rows = 1
+            groups[-1].append(i)
+            n_rows *= digits[i]
+        # One mixed-radix key over all digits; group g's row is (key // group_radix) % rows.
+        self._tables, self._groups = [], []
+        dims = [None] * d
+        key_radix = 1
+        for g, members in enumerate(groups):
+            group_radix, table_rows = key_radix, 1
+            for i in members:
+                dims[i] = (float(self.low[i]), float(self._scale[i]), bool(self.wrap[i]),
+                           int(self._strides[i]), key_radix)
+                table_rows *= digits[i]
+                key_radix *= digits[i]
+            rows = np.arange(table_rows)
+            table = np.zeros((table_rows, n), dtype=np.int64) + (self._tiling_base if g == 0 else 0)
+            for i in members:
+                within = dims[i][4] // group_radix
+                table += contributions[i][(rows // within) % digits[i]]
+            self._tables.append(table)
+            self._groups.append((group_radix, table_rows))
+        self._dims = dims
 
     # -- the map ----------------------------------------------------------------------------
     def __call__(self, obs) -> np.ndarray:
         """Active feature indices of one observation, int64 array of shape (n_tilings,).
 
         One pass over the d dimensions in Python computes the digits of
-        :math:`\\lfloor n u_i \\rfloor`; one table row then holds every tiling's index.
+        :math:`\\lfloor n u_i \\rfloor`; one table row per dimension group then holds
+        every tiling's index.
         """
         values = obs.tolist() if isinstance(obs, np.ndarray) else obs
         if not isinstance(values, (list, tuple)) or len(values) != self.n_dims:
             raise _wrong_shape("TileCoder", self.n_dims, obs)
         n, cap, last_tile = self.n_tilings, self._cap, self.tiles_per_dim - 1
         key = common = 0
-        digits = []
         for value, (low, scale, wrap, stride, radix) in zip(values, self._dims):
             u = (value - low) * scale
             if wrap:
@@ -388,15 +402,19 @@ class TileCoder(FeatureMap):
                 high, digit = divmod(int(u), n)
             common += high * stride
             key += digit * radix
-            digits.append(digit)
-        if self._table is not None:
-            indices = self._table[key] + common
+        tables = self._tables
+        if len(tables) == 1:
+            indices = tables[0][key] + common
         else:
-            indices = self._tiling_base + common
-            for contribution, digit in zip(self._contributions, digits):
-                indices = indices + contribution[digit]
-        if self.size is not None:
-            return self._hash(indices)
+            groups = self._groups
+            indices = tables[0][key % groups[0][1]] + common
+            for table, (group_radix, rows) in zip(tables[1:], groups[1:]):
+                indices += table[(key // group_radix) % rows]
+        if self.size is not None:  # the same hash as _hash, for one row of tilings 0..n-1
+            z = indices.view(np.uint64) * _HASH_MULTIPLIER
+            z ^= z >> _HASH_SHIFT
+            z %= self._block
+            return z.view(np.int64) + self._slot_base
         return indices
 
     def tiles(self, observations) -> np.ndarray:
@@ -426,15 +444,18 @@ class TileCoder(FeatureMap):
         return coords @ self._strides + self._tiling_base
 
     def _hash(self, unhashed: np.ndarray) -> np.ndarray:
-        """splitmix64 finaliser of the unhashed index, folded into the tiling's block."""
-        tiling = np.asarray(unhashed, dtype=np.int64) // self.n_tiles_per_tiling
-        with np.errstate(over="ignore"):
-            z = np.asarray(unhashed, dtype=np.uint64) + np.uint64(0x9E3779B97F4A7C15)
-            z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-            z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-            z = z ^ (z >> np.uint64(31))
-        slot = z % np.uint64(self._block) + self._slot_base[tiling]
-        return slot.astype(np.int64)
+        """Multiplicative hash of the unhashed index, folded into its tiling's block.
+
+        .. math::  z = (a\\,k \\bmod 2^{64}), \\quad
+                   \\text{slot} = t\\,m + \\big((z \\oplus (z \\gg 29)) \\bmod m\\big)
+
+        with :math:`k` the unhashed index, :math:`a` a fixed odd 64-bit constant (the
+        golden-ratio multiplier), :math:`t` the tiling and :math:`m` the block size.
+        """
+        unhashed = np.asarray(unhashed, dtype=np.int64)
+        z = unhashed.astype(np.uint64) * _HASH_MULTIPLIER
+        z ^= z >> _HASH_SHIFT
+        return (z % self._block).astype(np.int64) + self._slot_base[unhashed // self.n_tiles_per_tiling]
 
     def collisions(self, observations=None) -> HashReport:
         """Count hash collisions, over every tile or over the tiles ``observations`` activate.
