@@ -375,7 +375,12 @@ class TileCoder(FeatureMap):
         :math:`\\lfloor n u_i \\rfloor`; one table row per dimension group then holds
         every tiling's index.
         """
-        values = obs.tolist() if isinstance(obs, np.ndarray) else obs
+        if isinstance(obs, np.ndarray):
+            if obs.ndim != 1:
+                raise _wrong_shape("TileCoder", self.n_dims, obs)
+            values = obs.tolist()
+        else:
+            values = obs
         if not isinstance(values, (list, tuple)) or len(values) != self.n_dims:
             raise _wrong_shape("TileCoder", self.n_dims, obs)
         n, cap, last_tile = self.n_tilings, self._cap, self.tiles_per_dim - 1
