@@ -6,3 +6,10 @@ material writes ``from rlnav_edu.plotting import plot_map``.
 """
 
 from rlnav_edu.plotting.curves import moving_average, plot_learning_curves, plot_summary  # noqa: F401
+from rlnav_edu.plotting.grid import (  # noqa: F401
+    plot_map,
+    plot_path,
+    plot_policy,
+    plot_sweep_errors,
+    plot_values,
+)
