@@ -167,6 +167,9 @@ def load_npz(path: str | os.PathLike,
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"agent file {str(path)!r} does not exist")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path}: not a readable agent file (not an .npz archive: truncated, corrupt "
+                         "or another format)")
     try:
         with np.load(path, allow_pickle=False) as archive:
             contents = {name: archive[name] for name in archive.files}
