@@ -76,7 +76,9 @@ class Linear(Schedule):
             raise ValueError(f"linear schedule duration must be > 0, got {self.duration}")
 
     def __call__(self, t: int) -> float:
-        fraction = min(max(t, 0) / self.duration, 1.0)
+        if t >= self.duration:
+            return self.end
+        fraction = max(t, 0) / self.duration
         return self.start + (self.end - self.start) * fraction
 
 
