@@ -48,9 +48,9 @@ def test_plot_values_places_state_s_in_its_cell_and_hides_walls():
     ax = plot_values(grid, V)
     values = ax.images[1].get_array()
     assert values[0, 0] == -3.0 and values[1, 1] == -1.0
-    assert values.mask[0, 2] and not values.mask[1, 2]
+    assert values.mask[0, 2] and values.mask[1, 2] and not values.mask[1, 1]  # wall and goal hidden
     labels = sorted(t.get_text() for t in ax.texts)
-    assert labels == sorted(["-3", "-2", "-2", "-1", "0"])
+    assert labels == sorted(["-3", "-2", "-2", "-1"])
     assert len(ax.figure.axes) == 2  # the colour bar
     same = plot_values(grid, V.reshape(2, 3), colorbar=False, annotate=False)
     np.testing.assert_array_equal(same.images[1].get_array(), values)

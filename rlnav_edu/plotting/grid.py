@@ -105,8 +105,8 @@ def plot_values(grid_map: OccupancyMap, V, ax: Axes | None = None, *, cmap: str 
                 colorbar: bool = True, annotate: bool | None = None, fmt: str = "{:.0f}") -> Axes:
     """Draw the map with a state-value function as a heat map on its free cells.
 
-    Occupied and hazard cells are left uncoloured (their values are those of
-    absorbing states, not of places the agent stands).
+    Occupied, hazard and goal cells are left uncoloured: they are absorbing
+    states whose value is 0 by definition, not places the agent acts from.
 
     Parameters
     ----------
@@ -124,6 +124,9 @@ def plot_values(grid_map: OccupancyMap, V, ax: Axes | None = None, *, cmap: str 
     values = _as_grid(grid_map, V, "V")
     ax = plot_map(grid_map, ax)
     hidden = grid_map.occupied | grid_map.hazards
+    if grid_map.goal is not None:
+        hidden = hidden.copy()
+        hidden[grid_map.goal] = True
     image = ax.imshow(np.ma.masked_where(hidden, values), extent=grid_map.extent, origin="upper",
                       interpolation="nearest", cmap=cmap, zorder=1)
     if colorbar:
