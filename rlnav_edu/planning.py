@@ -20,6 +20,7 @@ so a terminating transition never bootstraps, whatever value ``V`` holds at
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 
@@ -382,7 +383,11 @@ def astar(grid_map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, conne
             path = [cell]
             while path[-1] != start:
                 path.append(parent[path[-1]])
-            return path[::-1], cost[goal]
+            path.reverse()
+            # Recount the length from the moves (exact multiples of the step costs, no drift
+            # from adding 0.05 m hundreds of times).
+            n_diagonal = sum(1 for a, b in itertools.pairwise(path) if a[0] != b[0] and a[1] != b[1])
+            return path, (len(path) - 1 - n_diagonal) * resolution + n_diagonal * diagonal_cost
         closed.add(cell)
         row, col = cell
         for d_row, d_col, step_cost in steps:
