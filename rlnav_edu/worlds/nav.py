@@ -1,0 +1,506 @@
+"""NavWorld: a disk robot with a LiDAR driving to a goal on an occupancy map.
+
+The world the seed systems (S0-S4) build in ROS + Gazebo, made small, exact and
+fast: continuous pose, discrete (v, ω) commands held for ``dt``, exact motion
+(:mod:`rlnav_edu.kinematics`), an exact swept collision test of the footprint disk
+(:mod:`rlnav_edu.collision`) and exact LiDAR ranges (:mod:`rlnav_edu.lidar`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from rlnav_edu import collision
+from rlnav_edu.kinematics import A4WD1, diff_drive_euler, diff_drive_exact, skid_steer, twist_to_wheels
+from rlnav_edu.lidar import Lidar
+from rlnav_edu.maps import OccupancyMap, load_map
+
+__all__ = ["ACTION_SETS", "ROBOTS", "SKID_STEER_CHI", "NavReward", "NavWorld", "turtlebot3_lidar"]
+
+#: Named action sets: tuples of (v [m/s], ω [rad/s]) commands, in action order.
+ACTION_SETS: dict[str, tuple[tuple[float, float], ...]] = {
+    # TurtleBot3 machine-learning stage (ROBOTIS turtlebot3_machine_learning, DQN):
+    # constant 0.15 m/s forward, ω = ((5 - 1)/2 - a) * 1.5 * 0.5 rad/s for a = 0..4.
+    "tb3": ((0.15, 1.5), (0.15, 0.75), (0.15, 0.0), (0.15, -0.75), (0.15, -1.5)),
+    # S1 names six commands (forward, rotations and combinations) without values; ours:
+    # forward, forward-left, forward-right, rotate left, rotate right, slow reverse.
+    "s1": ((0.3, 0.0), (0.3, 0.6), (0.3, -0.6), (0.0, 1.0), (0.0, -1.0), (-0.15, 0.0)),
+    # S0 eq. 8, in its order: front, back, left, right, left-front, right-front,
+    # left-rear, right-rear (S0 gives no speeds; 0.2 m/s and 0.8 rad/s are ours).
+    "s0": ((0.2, 0.0), (-0.2, 0.0), (0.0, 0.8), (0.0, -0.8), (0.2, 0.8), (0.2, -0.8),
+           (-0.2, 0.8), (-0.2, -0.8)),
+}
+
+#: Motion models by name.
+ROBOTS = ("diff_drive", "diff_drive_euler", "skid_steer")
+
+#: ICR expansion factor χ of the ``"skid_steer"`` robot. Assumed: S1 drives its rover as
+#: a differential drive and measures no χ; any χ > 1 makes commanded turns slower.
+SKID_STEER_CHI = 1.5
+
+
+def turtlebot3_lidar() -> Lidar:
+    """The TurtleBot3-like default sensor (24 beams, 360°, 0.12-3.5 m, no noise)."""
+    return Lidar.turtlebot3()
+
+
+@dataclass(frozen=True)
+class NavReward:
+    """Reward coefficients of :class:`NavWorld` (S1 section 11.4.2 by default).
+
+    .. math::
+
+        r_t = \\begin{cases}
+            r_\\text{collision} & \\text{collision (terminal)}\\\\
+            r_\\text{goal} & \\lVert p_t - g \\rVert \\le \\text{tol (terminal)}\\\\
+            -c_\\text{heading} \\frac{|e_t|}{\\pi} - c_\\text{step}
+            - c_\\text{clear} \\max\\!\\left(0, 1 - \\frac{\\min_i \\ell_i}{d_\\text{clear}}\\right)
+            & \\text{otherwise}
+        \\end{cases}
+
+    with ``e_t`` the heading error to the goal (S1's "angular distance", scaled to
+    [0, 1]) and ``ℓ_i`` the LiDAR ranges. The clearance term is the penalty S1
+    names as future work (section 13); it is off by default.
+
+    Parameters
+    ----------
+    goal : float
+        Terminal reward for reaching the goal.
+    collision : float
+        Terminal reward for a collision.
+    heading : float
+        Per-step cost per unit of ``|e| / π``. With the defaults the largest total
+        heading cost of a 500-step episode (5) stays below ``|collision|``, so
+        crashing early never beats searching.
+    step : float
+        Constant per-step cost (0 in S1).
+    clearance : float
+        Weight of the clearance penalty (0 disables it).
+    clearance_distance : float
+        Range [m] below which the clearance penalty starts.
+    """
+
+    goal: float = 10.0
+    collision: float = -10.0
+    heading: float = 0.01
+    step: float = 0.0
+    clearance: float = 0.0
+    clearance_distance: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("goal", "collision", "heading", "step", "clearance", "clearance_distance"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise ValueError(f"NavReward.{name} must be a finite number, got {value!r}")
+        if self.clearance_distance <= 0:
+            raise ValueError(f"NavReward.clearance_distance must be > 0 m, got {self.clearance_distance}")
+
+
+class NavWorld(gym.Env):
+    """A disk robot with a 2-D LiDAR drives to a goal on an occupancy map.
+
+    ## Description
+    The robot is a disk of ``radius`` [m] with pose ``(x, y, θ)`` in the map's
+    world frame (x right, y up, θ counter-clockwise). Each action is a velocity
+    command ``(v, ω)`` held for ``dt`` seconds and integrated exactly: the
+    circular arc of a differential drive (seed S4 eqs. 1-6, corrected), the ICR
+    model of a skid-steer rover (S1 eqs. 1-9) or the Euler odometry of S2
+    (eqs. 5-7), chosen by ``robot``. The footprint is tested against the occupied
+    cells along the whole motion (a swept test, so no wall can be tunnelled
+    through); the LiDAR ranges are exact cell-boundary traversals.
+
+    ## Action Space
+    ``Discrete(n)``: action ``a`` applies the command ``actions[a] = (v, ω)``.
+    ``"tb3"`` (default, 5): ``v = 0.15`` m/s with ``ω = 1.5, 0.75, 0, -0.75, -1.5``
+    rad/s (the TurtleBot3 machine-learning DQN stage). ``"s1"`` (6): forward
+    (0.3, 0), forward-left (0.3, 0.6), forward-right (0.3, -0.6), rotate left
+    (0, 1), rotate right (0, -1), reverse (-0.15, 0). ``"s0"`` (8, S0 eq. 8):
+    front (v, 0), back (-v, 0), left (0, ω), right (0, -ω), left-front (v, ω),
+    right-front (v, -ω), left-rear (-v, ω), right-rear (-v, -ω) with v = 0.2 m/s,
+    ω = 0.8 rad/s. See :data:`ACTION_SETS`.
+
+    ## Observation Space
+    ``Box(-1, 1, (n_beams + 3,), float32)`` (S1 section 11.4.2):
+
+    * ``obs[:n_beams]``: the LiDAR ranges ``ℓ`` scaled linearly,
+      ``2 (ℓ - ℓ_min) / (ℓ_max - ℓ_min) - 1`` (beam order of :attr:`Lidar.angles`);
+    * ``obs[n_beams]``: the goal distance capped at the map's diagonal ``D``,
+      ``2 min(d, D) / D - 1``;
+    * ``obs[n_beams + 1 :]``: ``sin e``, ``cos e`` of the heading error
+      ``e = atan2(g_y - y, g_x - x) - θ`` (wrapped to (-π, π]).
+
+    ## Starting State
+    ``start`` and ``goal`` when given (world frame, metres and radians); otherwise
+    drawn from ``self.np_random`` in free space: a start where the disk fits
+    (uniform over free cells, jittered inside the cell, heading uniform in
+    (-π, π]) and a goal in the same connected component of free space for the
+    disk (:func:`rlnav_edu.collision.free_components`) at least
+    ``min_goal_distance`` away. ``reset(options={"start": ..., "goal": ...})``
+    overrides either for one episode.
+
+    ## Rewards
+    :class:`NavReward` (S1): ``+10`` at the goal, ``-10`` on collision, and
+    ``-0.01 |e| / π`` per step otherwise; an optional clearance penalty.
+
+    ## Episode End
+    * Termination: a collision (the robot stops at the last collision-free pose
+      along the motion, reported in ``info["pose"]``), or the goal: the end pose
+      within ``goal_tolerance`` of the goal. A collision outranks the goal in the
+      same step.
+    * Truncation: after ``max_steps`` steps (the registered id sets the same
+      ``max_episode_steps``).
+
+    ``info`` always holds ``pose`` (array x, y, θ), ``goal`` (array x, y),
+    ``is_success`` and ``collision`` (bools), ``distance`` (to the goal, m) and
+    ``steps``.
+
+    ## Arguments
+    * ``map``: an :class:`~rlnav_edu.maps.OccupancyMap` or a bundled map's name.
+    * ``robot``: ``"diff_drive"`` (exact arc), ``"skid_steer"`` (the S1 rover
+      :data:`~rlnav_edu.kinematics.A4WD1` with ICR expansion
+      :data:`SKID_STEER_CHI`: wheels get ``twist_to_wheels(v, ω, 0.3556)``) or
+      ``"diff_drive_euler"`` (S2's odometry, to show its error).
+    * ``actions``: an action-set name or a list of ``(v, ω)`` pairs.
+    * ``dt`` [s], ``radius`` [m]: command duration and footprint radius.
+    * ``lidar``: a :class:`~rlnav_edu.lidar.Lidar` (default :func:`turtlebot3_lidar`);
+      its noise is drawn from ``self.np_random``.
+    * ``start`` ``(x, y, θ)``, ``goal`` ``(x, y)``: fixed instead of random.
+    * ``goal_tolerance`` [m], ``min_goal_distance`` [m], ``max_steps``.
+    * ``reward``: a :class:`NavReward` (or a dict of its fields).
+    * ``render_mode``: ``None`` or ``"rgb_array"`` (map, trail, LiDAR rays, goal,
+      robot and heading).
+
+    ## References
+    * S1: greenhouse UGV with DDQN (observation, reward, random start and goal).
+    * S4: exact differential-drive arc; S2: Euler odometry; S0: the 8 actions.
+    * ROBOTIS, turtlebot3_machine_learning: the 5-action set and 24-beam sensor.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, map: OccupancyMap | str = "room", *, robot: str = "diff_drive",
+                 actions: str | list | tuple | None = None, dt: float = 0.25, radius: float = 0.1,
+                 lidar: Lidar | None = None, start=None, goal=None, goal_tolerance: float = 0.2,
+                 min_goal_distance: float = 1.0, max_steps: int = 500,
+                 reward: NavReward | dict | None = None, render_mode: str | None = None) -> None:
+        self.map = load_map(map)
+        if robot not in ROBOTS:
+            raise ValueError(f"NavWorld: robot={robot!r}; expected one of {', '.join(ROBOTS)}")
+        self.robot = robot
+        self.commands = _commands(actions)
+        self.dt = _positive(dt, "dt", "s")
+        self.radius = _positive(radius, "radius", "m")
+        self.lidar = turtlebot3_lidar() if lidar is None else lidar
+        self.goal_tolerance = _positive(goal_tolerance, "goal_tolerance", "m")
+        self.min_goal_distance = float(min_goal_distance)
+        if not math.isfinite(self.min_goal_distance) or self.min_goal_distance < 0:
+            raise ValueError(f"NavWorld: min_goal_distance must be >= 0 m, got {min_goal_distance!r}")
+        if int(max_steps) != max_steps or max_steps < 1:
+            raise ValueError(f"NavWorld: max_steps must be a positive integer, got {max_steps!r}")
+        self.max_steps = int(max_steps)
+        if reward is None:
+            reward = NavReward()
+        elif isinstance(reward, dict):
+            reward = NavReward(**reward)
+        elif not isinstance(reward, NavReward):
+            raise TypeError(f"NavWorld: reward must be a NavReward or a dict, got {type(reward).__name__}")
+        self.reward_config = reward
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"NavWorld: render_mode={render_mode!r}; expected None or 'rgb_array'")
+        self.render_mode = render_mode
+        self.start = None if start is None else self._checked_start(start)
+        self.goal = None if goal is None else self._checked_goal(goal)
+
+        n_beams = int(self.lidar.n_beams)
+        self.action_space = spaces.Discrete(len(self.commands))
+        self.observation_space = spaces.Box(-1.0, 1.0, (n_beams + 3,), dtype=np.float32)
+        self.distance_cap = math.hypot(self.map.width, self.map.height)
+        self._range_scale = 2.0 / (self.lidar.max_range - self.lidar.min_range)
+        self._range_offset = -1.0 - self.lidar.min_range * self._range_scale
+        if robot == "skid_steer":
+            self._wheels = [tuple(float(s) for s in twist_to_wheels(v, w, A4WD1.track_width))
+                            for v, w in self.commands]
+        # Longest centre path of one command [m] (the skid-steer centre slides at
+        # most at v; with x_icr = 0 it has no lateral speed).
+        self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
+        self._free_cells = None
+        self.pose = np.zeros(3)
+        self.goal_xy = np.zeros(2)
+        self.ranges = np.full(n_beams, float(self.lidar.max_range))
+        self.steps = 0
+        self.trail: list[tuple[float, float]] = []
+
+    # ------------------------------------------------------------ checks
+    def _checked_start(self, start) -> np.ndarray:
+        pose = np.array(start, dtype=float).reshape(-1)
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise ValueError(f"NavWorld: start must be (x [m], y [m], θ [rad]), got {start!r}")
+        if collision.disk_collides(self.map, pose[:2], self.radius):
+            raise ValueError(f"NavWorld: start {tuple(pose)} collides: a disk of radius {self.radius} m "
+                             f"there overlaps an occupied cell or leaves the map {self.map.name!r}")
+        pose[2] = math.atan2(math.sin(pose[2]), math.cos(pose[2]))
+        return pose
+
+    def _checked_goal(self, goal) -> np.ndarray:
+        xy = np.array(goal, dtype=float).reshape(-1)
+        x0, x1, y0, y1 = self.map.extent
+        if xy.shape != (2,) or not np.all(np.isfinite(xy)) or not (x0 < xy[0] < x1 and y0 < xy[1] < y1):
+            raise ValueError(f"NavWorld: goal must be (x [m], y [m]) inside the map's extent "
+                             f"{self.map.extent}, got {goal!r}")
+        return xy
+
+    # ------------------------------------------------------------ sampling
+    def _sampling_tables(self) -> dict[str, Any]:
+        """Per-map tables for drawing starts and goals (cached on the map per radius)."""
+        key = f"nav_sampling:{self.radius!r}"
+        tables = self.map._cache.get(key)
+        if tables is None:
+            labels = collision.free_components(self.map, self.radius).reshape(-1)
+            rows, cols = np.divmod(np.arange(labels.size), self.map.n_cols)
+            x, y = self.map.cell_to_world(rows, cols)
+            reach = self.radius + self.map.resolution
+            clearance = collision.distance_to_obstacles(self.map, np.stack([x, y], axis=-1), reach)
+            tables = {"labels": labels, "x": x, "y": y, "clearance": clearance,
+                      "free": np.flatnonzero(labels >= 0), "by_label": {}}
+            self.map._cache[key] = tables
+        return tables
+
+    def _sample_free_point(self, tables: dict[str, Any], cells: np.ndarray) -> np.ndarray | None:
+        """A uniformly jittered point of a random cell of ``cells`` where the disk fits, or None.
+
+        The jitter ``δ`` is accepted when the cell centre's clearance is at least
+        ``radius + |δ|``: then the straight segment centre -> point is free too
+        (the distance is 1-Lipschitz), so the point shares the centre's component.
+        """
+        rng = self.np_random
+        half = 0.5 * self.map.resolution
+        for _ in range(20):
+            cell = int(cells[rng.integers(cells.size)])
+            jitter = rng.uniform(-half, half, size=2)
+            if tables["clearance"][cell] >= self.radius + math.hypot(jitter[0], jitter[1]):
+                return np.array([tables["x"][cell] + jitter[0], tables["y"][cell] + jitter[1]])
+        return None
+
+    def _sample_start_goal(self, start: np.ndarray | None, goal: np.ndarray | None):
+        tables = self._sampling_tables()
+        labels = tables["labels"]
+        for _ in range(100):
+            if start is None:
+                if tables["free"].size == 0:
+                    break
+                xy = self._sample_free_point(tables, tables["free"])
+                if xy is None:
+                    continue
+                pose = np.array([xy[0], xy[1], self.np_random.uniform(-math.pi, math.pi)])
+            else:
+                pose = start
+            if goal is not None:
+                return pose, goal
+            row, col = self.map.world_to_cell(pose[0], pose[1])
+            label = int(labels[row * self.map.n_cols + col])
+            if label < 0:
+                if start is not None:
+                    break
+                continue
+            cells = tables["by_label"].get(label)
+            if cells is None:
+                cells = tables["by_label"][label] = np.flatnonzero(labels == label)
+            for _ in range(10):
+                xy = self._sample_free_point(tables, cells)
+                if xy is not None and math.dist(xy, pose[:2]) >= self.min_goal_distance:
+                    return pose, xy
+        raise ValueError(f"NavWorld: could not draw a start and a goal reachable from it at least "
+                         f"{self.min_goal_distance} m apart on map {self.map.name!r} for radius "
+                         f"{self.radius} m; give start= and goal= or a smaller min_goal_distance")
+
+    # ------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        start = self._checked_start(options["start"]) if options.get("start") is not None else self.start
+        goal = self._checked_goal(options["goal"]) if options.get("goal") is not None else self.goal
+        if start is None or goal is None:
+            start, goal = self._sample_start_goal(start, goal)
+        self.pose = np.array(start, dtype=float)
+        self.goal_xy = np.array(goal, dtype=float)
+        self.steps = 0
+        self.ranges = self._scan()
+        self.trail = [(float(self.pose[0]), float(self.pose[1]))]
+        x, y, theta = self.pose.tolist()
+        gx, gy = self.goal_xy.tolist()
+        error = _wrap(math.atan2(gy - y, gx - x) - theta)
+        distance = math.hypot(gx - x, gy - y)
+        return self._observation(distance, error), self._info(distance, False, False)
+
+    def step(self, action):
+        a = int(action)
+        if not 0 <= a < len(self.commands):
+            raise ValueError(f"NavWorld: action {action!r} is outside Discrete({len(self.commands)})")
+        v, omega = self.commands[a]
+        self.pose, collided, _ = collision.sweep_arc(
+            self.map, self.pose, v, omega, self.dt, self.radius, motion=self._motion(a),
+            path_length=self._path_lengths[a])
+        self.steps += 1
+        self.ranges = self._scan()
+        if self.render_mode is not None:
+            self.trail.append((float(self.pose[0]), float(self.pose[1])))
+        x, y, theta = self.pose.tolist()
+        gx, gy = self.goal_xy.tolist()
+        distance = math.hypot(gx - x, gy - y)
+        error = _wrap(math.atan2(gy - y, gx - x) - theta)
+        success = (not collided) and distance <= self.goal_tolerance
+        config = self.reward_config
+        if collided:
+            reward = config.collision
+        elif success:
+            reward = config.goal
+        else:
+            reward = -config.heading * abs(error) / math.pi - config.step
+            if config.clearance:
+                nearest = float(self.ranges.min())
+                reward -= config.clearance * max(0.0, 1.0 - nearest / config.clearance_distance)
+        terminated = collided or success
+        truncated = (not terminated) and self.steps >= self.max_steps
+        return (self._observation(distance, error), float(reward), terminated, truncated,
+                self._info(distance, success, collided))
+
+    # ------------------------------------------------------------ pieces
+    def _motion(self, action: int):
+        if self.robot == "diff_drive":
+            return diff_drive_exact
+        if self.robot == "diff_drive_euler":
+            return diff_drive_euler
+        v_left, v_right = self._wheels[action]
+
+        def motion(pose, v, omega, tau):
+            return skid_steer(pose, v_left, v_right, tau, A4WD1.track_width, chi=SKID_STEER_CHI)
+
+        return motion
+
+    def _scan(self) -> np.ndarray:
+        rng = self.np_random if self.lidar.noise_std > 0 else None
+        return self.lidar.scan(self.map, self.pose, rng=rng)
+
+    def _observation(self, distance: float, error: float) -> np.ndarray:
+        """Scaled ranges, capped scaled goal distance, sin and cos of the heading error ``error``.
+
+        Every entry is in [-1, 1] by construction (ranges are clipped to
+        [min_range, max_range] by the sensor), so no clipping is needed.
+        """
+        n = self.ranges.shape[0]
+        obs = np.empty(n + 3, dtype=np.float32)
+        obs[:n] = self.ranges * self._range_scale + self._range_offset
+        obs[n] = 2.0 * min(distance, self.distance_cap) / self.distance_cap - 1.0
+        obs[n + 1] = math.sin(error)
+        obs[n + 2] = math.cos(error)
+        return obs
+
+    def _info(self, distance: float, success: bool, collided: bool) -> dict[str, Any]:
+        return {"pose": self.pose.copy(), "goal": self.goal_xy.copy(), "is_success": bool(success),
+                "collision": bool(collided), "distance": distance, "steps": self.steps}
+
+    # ------------------------------------------------------------ rendering
+    def render(self):
+        """An RGB frame (uint8, H x W x 3) of map, trail, LiDAR rays, goal, robot and heading."""
+        if self.render_mode != "rgb_array":
+            return None
+        return render_frame(self.map, self.pose, self.goal_xy, self.radius, self.goal_tolerance,
+                            self.lidar.angles, self.ranges, self.trail)
+
+
+# ================================================================ helpers
+def _wrap(angle: float) -> float:
+    """An angle [rad] wrapped to (-π, π]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def _positive(value, name: str, unit: str) -> float:
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"NavWorld: {name} must be a positive number of {unit}, got {value!r}")
+    return value
+
+
+def _commands(actions) -> tuple[tuple[float, float], ...]:
+    if actions is None:
+        actions = "tb3"
+    if isinstance(actions, str):
+        if actions not in ACTION_SETS:
+            raise ValueError(f"NavWorld: actions={actions!r}; expected one of {', '.join(ACTION_SETS)} "
+                             "or a list of (v [m/s], ω [rad/s]) pairs")
+        return ACTION_SETS[actions]
+    try:
+        commands = tuple((float(v), float(w)) for v, w in actions)
+    except (TypeError, ValueError):
+        raise ValueError(f"NavWorld: actions must be a set name or a list of (v, ω) pairs, "
+                         f"got {actions!r}") from None
+    if not commands or not all(math.isfinite(v) and math.isfinite(w) for v, w in commands):
+        raise ValueError(f"NavWorld: actions must be a non-empty list of finite (v, ω) pairs, "
+                         f"got {actions!r}")
+    return commands
+
+
+_RGB = {"free": (245, 245, 245), "occupied": (45, 45, 55), "trail": (120, 160, 230),
+        "ray": (235, 150, 140), "hit": (210, 60, 50), "goal": (70, 170, 80),
+        "robot": (30, 80, 200), "heading": (250, 250, 250)}
+
+
+def render_frame(grid_map: OccupancyMap, pose, goal, radius: float, goal_tolerance: float,
+                 angles, ranges, trail, max_pixels: int = 480) -> np.ndarray:
+    """Draw the world into an RGB array (uint8, H x W x 3), with numpy only.
+
+    One map cell is ``scale = max(1, max_pixels // max(n_rows, n_cols))`` pixels.
+    """
+    scale = max(1, max_pixels // max(grid_map.shape))
+    image = np.empty((grid_map.n_rows * scale, grid_map.n_cols * scale, 3), dtype=np.uint8)
+    cells = np.where(grid_map.occupied[..., None], _RGB["occupied"], _RGB["free"]).astype(np.uint8)
+    image[:] = np.repeat(np.repeat(cells, scale, axis=0), scale, axis=1)
+    x0, _, _, y1 = grid_map.extent
+    pixels = scale / grid_map.resolution
+
+    def to_pixel(x, y):
+        return (np.asarray(x) - x0) * pixels, (y1 - np.asarray(y)) * pixels
+
+    def line(xa, ya, xb, yb, colour):
+        (ca, ra), (cb, rb) = to_pixel(xa, ya), to_pixel(xb, yb)
+        n = int(max(abs(cb - ca), abs(rb - ra))) + 2
+        cols = np.linspace(ca, cb, n).astype(int)
+        rows = np.linspace(ra, rb, n).astype(int)
+        keep = (rows >= 0) & (rows < image.shape[0]) & (cols >= 0) & (cols < image.shape[1])
+        image[rows[keep], cols[keep]] = colour
+
+    def disk(x, y, r, colour, ring=False):
+        c, rw = to_pixel(x, y)
+        rp = max(r * pixels, 1.5)
+        r0, r1 = int(max(rw - rp - 1, 0)), int(min(rw + rp + 2, image.shape[0]))
+        c0, c1 = int(max(c - rp - 1, 0)), int(min(c + rp + 2, image.shape[1]))
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        d = np.hypot(rr + 0.5 - rw, cc + 0.5 - c)
+        mask = (d <= rp) & (d >= rp - 2) if ring else d <= rp
+        image[r0:r1, c0:c1][mask] = colour
+
+    x, y, theta = (float(value) for value in pose)
+    for (xa, ya), (xb, yb) in itertools.pairwise(trail):
+        line(xa, ya, xb, yb, _RGB["trail"])
+    beams = theta + np.asarray(angles)
+    ends_x = x + np.asarray(ranges) * np.cos(beams)
+    ends_y = y + np.asarray(ranges) * np.sin(beams)
+    for xb, yb in zip(ends_x, ends_y):
+        line(x, y, xb, yb, _RGB["ray"])
+    for xb, yb in zip(ends_x, ends_y):
+        disk(xb, yb, 0.0, _RGB["hit"])
+    disk(goal[0], goal[1], goal_tolerance, _RGB["goal"], ring=True)
+    disk(goal[0], goal[1], radius / 3, _RGB["goal"])
+    disk(x, y, radius, _RGB["robot"])
+    line(x, y, x + radius * math.cos(theta), y + radius * math.sin(theta), _RGB["heading"])
+    return image
