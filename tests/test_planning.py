@@ -86,6 +86,12 @@ def test_windy_gridworld_optimal_return_is_minus_15():
     assert V[env.start_state] == -15.0
 
 
+def test_windy_gridworld_with_kings_moves_takes_7_steps():
+    env = model_of("rlnav_edu/Grid-v0", map="windy", moves=8)  # Sutton & Barto Exercise 6.9
+    V, _ = value_iteration(env.P, 1.0)
+    assert V[env.start_state] == -7.0
+
+
 def test_four_rooms_value_equals_minus_a_star_steps():
     env = model_of("rlnav_edu/FourRooms-v0")
     V, _ = value_iteration(env.P, 1.0)
