@@ -20,6 +20,9 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
         "map": "frozen-4x4", "slip": 2 / 3, "slip_model": "perpendicular",
         "rewards": {"step": 0.0, "goal": 1.0, "hazard": 0.0}}),  # = gymnasium's FrozenLake-v1
     "rlnav_edu/Grid-v0": ("rlnav_edu.worlds.grid:GridWorld", 10_000, {}),  # needs map=
+    # Continuous navigation (rlnav_edu.worlds.nav): the bundled room, a 24-beam LiDAR, random
+    # start and goal; takes map= and every NavWorld option. 500 = NavWorld's own max_steps.
+    "rlnav_edu/Nav-v0": ("rlnav_edu.worlds.nav:NavWorld", 500, {}),
 }
 
 
