@@ -13,3 +13,10 @@ from rlnav_edu.plotting.grid import (  # noqa: F401
     plot_sweep_errors,
     plot_values,
 )
+from rlnav_edu.plotting.nav import (  # noqa: F401
+    plot_drift,
+    plot_scan_on_map,
+    plot_scan_polar,
+    plot_trajectories,
+    plot_trajectory,
+)
