@@ -9,6 +9,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import rlnav_edu  # noqa: F401  (registers the environments)
 from rlnav_edu.maps import load_map, parse_ascii_map
@@ -362,6 +364,14 @@ def test_bad_options_are_explained(kwargs, message):
         GridWorld("cliff", **kwargs)
 
 
+def test_an_action_outside_the_space_is_refused():
+    env = GridWorld("cliff")
+    env.reset(seed=0)
+    for action in (4, -1):
+        with pytest.raises(ValueError, match=rf"action {action} is not in Discrete\(4\); expected 0..3"):
+            env.step(action)
+
+
 def test_unknown_map_name_lists_the_bundled_maps():
     with pytest.raises(FileNotFoundError, match=r"no bundled map named 'clif'.*cliff"):
         GridWorld("clif")
@@ -374,3 +384,41 @@ def test_ros_map_world():
     obs, _ = env.reset(seed=0)
     assert cell(env, obs) == grid.start
     assert env.render_mode is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data(), n_rows=st.integers(1, 5), n_cols=st.integers(2, 6), moves=st.sampled_from([4, 8]),
+       slip=st.sampled_from([0.0, 0.25, 2 / 3, 1.0]),
+       slip_model=st.sampled_from(["uniform", "perpendicular"]),
+       hazard_mode=st.sampled_from(["restart", "terminate"]))
+def test_model_properties_on_random_maps(data, n_rows, n_cols, moves, slip, slip_model, hazard_mode):
+    kinds = data.draw(st.lists(st.sampled_from(".#C"), min_size=n_rows * n_cols, max_size=n_rows * n_cols))
+    chars = np.array(kinds).reshape(n_rows, n_cols)
+    chars[0, 0], chars[-1, -1] = "S", "G"
+    wind = data.draw(st.lists(st.integers(0, 2), min_size=n_cols, max_size=n_cols))
+    text = (f"hazard: {hazard_mode}\nwind: {' '.join(map(str, wind))}\n\n"
+            + "\n".join("".join(row) for row in chars))
+    env = GridWorld(parse_ascii_map(text), moves=moves, slip=slip, slip_model=slip_model)
+    env.reset(seed=0)
+    grid = env.map
+    absorbing = (grid.occupied | grid.hazards).reshape(-1)
+    absorbing[env.goal_state] = True
+    for s in range(env.observation_space.n):
+        for a in range(moves):
+            outcomes = env.P[s][a]
+            assert math.isclose(sum(p for p, *_ in outcomes), 1.0, abs_tol=1e-12)
+            if absorbing[s]:
+                assert outcomes == [(1.0, s, 0.0, True)]
+                continue
+            for p, next_state, reward, terminated in outcomes:
+                into_hazard = bool(grid.hazards.reshape(-1)[next_state])
+                assert p > 0 and not grid.occupied.reshape(-1)[next_state]
+                assert terminated == (next_state == env.goal_state or into_hazard)
+                assert reward in (-1.0, -100.0)
+                if hazard_mode == "restart":
+                    assert not into_hazard
+                else:
+                    assert (reward == -100.0) == into_hazard
+            env.s = s
+            obs, reward, terminated, _, _ = env.step(a)
+            assert (obs, reward, terminated) in {o[1:] for o in outcomes}

@@ -363,6 +363,9 @@ class GridWorld(gym.Env):
 
     def step(self, action):
         """One move; see the class docstring for the order slip -> move -> wind -> outcome."""
+        if not 0 <= action < self.moves:
+            raise ValueError(f"action {action!r} is not in Discrete({self.moves}); "
+                             f"expected 0..{self.moves - 1}")
         entries = self._outcomes[self.s][action]
         if len(entries) == 1:
             prob, next_state, reward, terminated, collision, success = entries[0]
