@@ -159,7 +159,9 @@ class GridWorld(gym.Env):
     ## Info
 
     ``reset`` and ``step`` return ``{"prob", "is_success", "collision"}``:
-    ``prob`` is the probability of the outcome that happened (as toy_text),
+    ``prob`` is the probability of the outcome that happened (as toy_text; an
+    outcome here includes its collision flag, so ``prob`` can be a part of the
+    merged ``P`` entry with the same next state),
     ``is_success`` is True when the agent is in the goal cell after the step,
     ``collision`` is True when the executed move bumped an occupied cell or the
     border (or was a blocked corner-cutting diagonal).
