@@ -47,6 +47,10 @@ __all__ = ["DQN", "DQN_ALGOS", "REPLAYS", "double_dqn_target", "dqn_target"]
 #: The three registry names this class answers to.
 DQN_ALGOS = ("dqn", "ddqn", "d3qn")
 REPLAYS = ("uniform", "collision", "prioritized")
+#: Weight initialisation of the default MLP: PyTorch's U(±1/sqrt(fan_in)) for weights and biases
+#: (what SB3 and CleanRL get). Measured on CartPole-v1 with the defaults (seeds 0-5): a greedy
+#: mean >= 475 at some 5k-step check on 6 of 6 seeds, against 3 of 6 with He / Glorot init.
+DEFAULT_INIT = {"init": "torch", "output_init": "torch"}
 
 
 def _check_targets_input(name, q_next, rewards, terminated):
@@ -251,7 +255,7 @@ class DQN(Agent):
         master = np.random.default_rng(seed)
         if network is None:
             sizes = [self.obs_dim, *self.hidden, self.n_actions]
-            network = {"type": "mlp", "sizes": sizes, "dueling": self.dueling}
+            network = {"type": "mlp", "sizes": sizes, "dueling": self.dueling, **DEFAULT_INIT}
         self.online = build_network(network, seed=master.integers(2**63))
         self.network_config = dict(self.online.config)
         self.target = self.online.clone()
