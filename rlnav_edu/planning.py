@@ -314,7 +314,7 @@ def _checked_cell(grid: OccupancyMap, cell, label: str) -> Cell:
     return row, col
 
 
-def astar(grid_map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, connectivity: int = 4,
+def astar(map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, connectivity: int = 4,
           avoid_hazards: bool = True) -> tuple[list[Cell], float] | None:
     """Shortest path on an occupancy grid by A* (Hart, Nilsson & Raphael 1968).
 
@@ -328,7 +328,7 @@ def astar(grid_map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, conne
 
     Parameters
     ----------
-    grid_map : OccupancyMap or a map name/path
+    map : OccupancyMap or a bundled map name / path (``load_map``)
     start_cell, goal_cell : (row, col)
     connectivity : 4 or 8
     avoid_hazards : bool
@@ -346,7 +346,7 @@ def astar(grid_map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, conne
         Bad connectivity, a cell outside the map, or a start/goal cell that is
         occupied (or a hazard when ``avoid_hazards``).
     """
-    grid = load_map(grid_map)
+    grid = load_map(map)
     if connectivity not in (4, 8) or isinstance(connectivity, bool):
         raise ValueError(f"connectivity={connectivity!r}; expected 4 or 8")
     start = _checked_cell(grid, start_cell, "start_cell")
