@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 
 from rlnav_edu.agents.base import Agent, load_npz, save_npz
+from rlnav_edu.agents.dqn import DQN, DQN_ALGOS
 from rlnav_edu.agents.linear import LinearQLearning, LinearSarsa
 from rlnav_edu.agents.tabular import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
 
@@ -21,6 +22,7 @@ ALGORITHMS: dict[str, type[Agent]] = {
     DoubleQLearning.algo: DoubleQLearning,
     LinearSarsa.algo: LinearSarsa,
     LinearQLearning.algo: LinearQLearning,
+    **dict.fromkeys(DQN_ALGOS, DQN),  # "dqn", "ddqn", "d3qn": one class, flags double/dueling
 }
 
 
@@ -43,6 +45,7 @@ def load_agent(path: str | os.PathLike, seed: int | None = None) -> Agent:
 
 __all__ = [
     "ALGORITHMS",
+    "DQN",
     "Agent",
     "DoubleQLearning",
     "ExpectedSarsa",
