@@ -1,0 +1,496 @@
+"""A 2-D LiDAR with exact ranges on an occupancy grid.
+
+A beam leaves the sensor at the robot pose ``(x, y, θ)`` in the world direction
+``φ = θ + α`` (α from :attr:`Lidar.angles`, counter-clockwise from the heading)
+and returns the distance [m] to the first *boundary of an occupied cell* it
+meets. Cells outside the map count as occupied. That distance is what a
+cell-boundary traversal (Amanatides & Woo 1987) computes, and it is exact: in a
+rectangular room the ranges equal the analytic distances to the walls to
+rounding error, not to a fraction of a cell as fixed-step ray marching gives.
+
+Two implementations compute the same numbers:
+
+* :func:`scan_reference` — the textbook traversal, one beam at a time in plain
+  Python: step from cell to cell, always across the nearer of the next vertical
+  and horizontal cell boundary, until an occupied cell is entered. Read this one.
+* :func:`cast_rays` — the fast path used by :meth:`Lidar.scan`. Once per map the
+  boundaries between free and occupied cells are collected and merged into
+  maximal straight segments (cached in ``map._cache``). A scan keeps the segments
+  within range (a coarse bucket grid, also cached) that *face* the sensor, and
+  intersects all beams with them at once in numpy. Every comparison it makes is
+  the same floating-point comparison the traversal makes (the same
+  ``(boundary − origin)/direction`` quotients), so both agree to the last bit.
+
+Grazing conventions (both implementations): a beam that passes exactly through
+a cell corner is blocked if any of the three cells it could enter there is
+occupied; a beam running exactly along a grid line stays in the cell row (or
+column) its origin is in, with the cell of a point chosen by ``floor`` as in
+:meth:`OccupancyMap.world_to_cell`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rlnav_edu.maps import OccupancyMap
+
+__all__ = [
+    "S1_LIDAR",
+    "TURTLEBOT3_LIDAR",
+    "Lidar",
+    "beam_angles",
+    "cast_rays",
+    "scan_reference",
+]
+
+TWO_PI = 2.0 * math.pi
+
+
+def beam_angles(n_beams: int, fov: float) -> np.ndarray:
+    """Beam angles [rad] relative to the heading, counter-clockwise.
+
+    A full circle (``fov == 2π``) follows a ROS ``LaserScan`` from −π to π:
+
+    .. math:: \\alpha_i = -\\pi + \\frac{2\\pi i}{n}, \\quad i = 0, \\dots, n-1
+
+    so beam 0 points backwards and beam ``n/2`` (n even) straight ahead. A
+    sector (``fov < 2π``) spans it symmetrically, ends included:
+    ``linspace(−fov/2, fov/2, n)``; a single beam looks straight ahead.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_beams,)
+        Angles [rad], increasing.
+    """
+    if _is_full_circle(fov):
+        return -math.pi + TWO_PI * np.arange(n_beams) / n_beams
+    if n_beams == 1:
+        return np.zeros(1)
+    return np.linspace(-0.5 * fov, 0.5 * fov, n_beams)
+
+
+def _is_full_circle(fov: float) -> bool:
+    return abs(fov - TWO_PI) <= 1e-12
+
+
+@dataclass(frozen=True)
+class Lidar:
+    """A planar LiDAR: beam layout, range limits and Gaussian range noise.
+
+    Parameters
+    ----------
+    n_beams : int
+        Number of beams, ≥ 1.
+    fov : float
+        Field of view [rad], in (0, 2π]; ``2π`` is a full circle (see :func:`beam_angles`).
+    min_range, max_range : float
+        Range limits [m], ``0 ≤ min_range < max_range``. Readings are clipped to them.
+    noise_std : float
+        Standard deviation σ [m] of the zero-mean Gaussian noise added to every beam.
+
+    Attributes
+    ----------
+    angles : numpy.ndarray, shape (n_beams,)
+        Beam angles [rad] relative to the heading (read-only).
+    """
+
+    n_beams: int
+    fov: float = TWO_PI
+    min_range: float = 0.0
+    max_range: float = 10.0
+    noise_std: float = 0.0
+    angles: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_beams, bool) or int(self.n_beams) != self.n_beams or self.n_beams < 1:
+            raise ValueError(f"Lidar: n_beams must be a positive integer, got {self.n_beams!r}")
+        object.__setattr__(self, "n_beams", int(self.n_beams))
+        for label in ("fov", "min_range", "max_range", "noise_std"):
+            value = float(getattr(self, label))
+            if not math.isfinite(value):
+                raise ValueError(f"Lidar: {label} must be finite, got {value!r}")
+            object.__setattr__(self, label, value)
+        if not 0.0 < self.fov <= TWO_PI + 1e-12:
+            raise ValueError(f"Lidar: fov must be in (0, 2π] rad, got {self.fov!r}")
+        if not 0.0 <= self.min_range < self.max_range:
+            raise ValueError(f"Lidar: expected 0 <= min_range < max_range [m], got min_range="
+                             f"{self.min_range!r}, max_range={self.max_range!r}")
+        if self.noise_std < 0:
+            raise ValueError(f"Lidar: noise_std must be >= 0 m, got {self.noise_std!r}")
+        angles = beam_angles(self.n_beams, self.fov)
+        angles.setflags(write=False)
+        object.__setattr__(self, "angles", angles)
+
+    # ------------------------------------------------------------- presets
+    @classmethod
+    def s1(cls, n_beams: int = 360, noise_std: float = 0.01) -> Lidar:
+        """The S1 greenhouse sensor: 360°, 0.02–12 m, Gaussian σ = 0.01 m.
+
+        S1 (section 10.4) gives the field of view, range and noise but not the
+        beam count; ``n_beams=360`` (one beam per degree) is our choice. S1's
+        network reads ≈ 100 values, so ``Lidar.s1(n_beams=100)`` is also sensible.
+        """
+        return cls(n_beams=n_beams, fov=TWO_PI, min_range=0.02, max_range=12.0, noise_std=noise_std)
+
+    @classmethod
+    def turtlebot3(cls, n_beams: int = 24, noise_std: float = 0.0) -> Lidar:
+        """A TurtleBot3-like sensor (LDS-01 range 0.12–3.5 m), full circle, 24 beams.
+
+        Noise-free by default (no σ is specified for it); pass ``noise_std`` for
+        noisy readings.
+        """
+        return cls(n_beams=n_beams, fov=TWO_PI, min_range=0.12, max_range=3.5, noise_std=noise_std)
+
+    # ---------------------------------------------------------------- scan
+    def scan(self, map: OccupancyMap, pose, rng: np.random.Generator | None = None) -> np.ndarray:
+        """One scan from ``pose`` on ``map``.
+
+        .. math:: \\ell_i = \\operatorname{clip}\\big(d_i + \\varepsilon_i,\\;
+                  \\ell_{min},\\; \\ell_{max}\\big),\\qquad
+                  \\varepsilon_i \\sim \\mathcal{N}(0, \\sigma^2)
+
+        where ``d_i`` is the exact distance [m] to the first occupied cell boundary
+        along beam i (``max_range`` if there is none within ``max_range``), see
+        :func:`cast_rays`. A pose inside an occupied cell (or outside the map)
+        reads ``min_range`` on every beam, noise or not (the noise is still drawn,
+        so the generator advances the same way at every pose).
+
+        Parameters
+        ----------
+        map : OccupancyMap
+            The world.
+        pose : array_like, shape (3,)
+            Sensor pose ``(x [m], y [m], θ [rad])`` in the world frame.
+        rng : numpy.random.Generator, optional
+            Source of the noise; required when ``noise_std > 0``.
+
+        Returns
+        -------
+        numpy.ndarray, float64, shape (n_beams,)
+            Ranges [m] in ``[min_range, max_range]``, in the order of :attr:`angles`.
+        """
+        if self.noise_std > 0 and rng is None:
+            raise ValueError(f"Lidar.scan: noise_std={self.noise_std} m needs a numpy.random.Generator "
+                             "as rng= (no hidden randomness); pass e.g. env.np_random")
+        ranges, inside = _cast(map, pose, self.angles, self.max_range)
+        if self.noise_std > 0:
+            ranges = ranges + rng.normal(0.0, self.noise_std, size=self.n_beams)
+            np.minimum(ranges, self.max_range, out=ranges)
+        if inside:
+            ranges[:] = self.min_range
+        return np.maximum(ranges, self.min_range, out=ranges)
+
+
+S1_LIDAR = Lidar.s1()
+"""The S1 sensor preset: 360 beams, 0.02–12 m, σ = 0.01 m."""
+
+TURTLEBOT3_LIDAR = Lidar.turtlebot3()
+"""The TurtleBot3-like preset: 24 beams, 0.12–3.5 m, noise-free."""
+
+
+# ============================================================ reference
+def _grid_frame(grid_map: OccupancyMap, pose):
+    """Pose in grid units: ``u`` along x, ``w`` along y, both in cells from the origin."""
+    if not isinstance(grid_map, OccupancyMap):
+        raise TypeError(f"expected an OccupancyMap, got {type(grid_map).__name__}")
+    try:
+        x, y, theta = (float(value) for value in pose)
+    except (TypeError, ValueError):
+        raise ValueError(f"pose must be three numbers (x [m], y [m], theta [rad]); got {pose!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+        raise ValueError(f"pose must be finite (x [m], y [m], theta [rad]); got {pose!r}")
+    x0, y0 = grid_map.origin
+    res = grid_map.resolution
+    return (x - x0) / res, (y - y0) / res, theta
+
+
+def _check_max_range(max_range) -> float:
+    max_range = float(max_range)
+    if not (math.isfinite(max_range) and max_range > 0):
+        raise ValueError(f"max_range must be a positive, finite distance in m, got {max_range!r}")
+    return max_range
+
+
+def _blocked(occupied_up: np.ndarray, col: int, row: int) -> bool:
+    """Occupied or outside the grid; ``row`` counts from the bottom."""
+    n_rows, n_cols = occupied_up.shape
+    return not (0 <= col < n_cols and 0 <= row < n_rows) or bool(occupied_up[row, col])
+
+
+def _traverse(occupied_up, u, w, dx, dy, max_range, resolution) -> float:
+    """Amanatides & Woo traversal of one beam from ``(u, w)`` [cells] along ``(dx, dy)``.
+
+    ``t_x`` and ``t_y`` are the beam parameters [cells] at which it crosses the
+    next vertical and the next horizontal cell boundary; the smaller one says
+    which neighbour the beam enters next. Returns the range [m].
+    """
+    col, row = math.floor(u), math.floor(w)
+    step_col = 1 if dx > 0 else -1
+    step_row = 1 if dy > 0 else -1
+    next_x = col + 1 if dx > 0 else col          # the next vertical boundary (x = next_x)
+    next_y = row + 1 if dy > 0 else row          # the next horizontal boundary
+    t_x = (next_x - u) / dx if dx != 0 else math.inf
+    t_y = (next_y - w) / dy if dy != 0 else math.inf
+    while True:
+        t = min(t_x, t_y)
+        if t * resolution > max_range:
+            return max_range
+        if t_x < t_y:
+            col += step_col
+            hit = _blocked(occupied_up, col, row)
+        elif t_y < t_x:
+            row += step_row
+            hit = _blocked(occupied_up, col, row)
+        else:                                     # through a corner: any of three cells blocks
+            hit = (_blocked(occupied_up, col + step_col, row) or _blocked(occupied_up, col, row + step_row)
+                   or _blocked(occupied_up, col + step_col, row + step_row))
+            col += step_col
+            row += step_row
+        if hit:
+            return t * resolution
+        if t == t_x:
+            next_x += step_col
+            t_x = (next_x - u) / dx
+        if t == t_y:
+            next_y += step_row
+            t_y = (next_y - w) / dy
+
+
+def scan_reference(map: OccupancyMap, pose, angles, max_range: float) -> np.ndarray:
+    """Exact ranges by the cell-boundary traversal of Amanatides & Woo, one beam at a time.
+
+    The readable reference for :func:`cast_rays` (tests compare the two). In grid
+    units (``u = (x − x_0)/h``, ``w = (y − y_0)/h``, h the resolution) a beam is
+    ``(u, w) + t (cos φ, sin φ)``; it crosses the vertical boundary ``x = k`` at
+    ``t = (k − u)/cos φ`` and the horizontal one ``y = k`` at ``t = (k − w)/sin φ``.
+    Stepping always across the nearer boundary visits exactly the cells the beam
+    passes, in order; the range is ``h t`` at the first occupied one.
+
+    Parameters
+    ----------
+    map : OccupancyMap
+        The world; cells outside it count as occupied.
+    pose : array_like, shape (3,)
+        ``(x [m], y [m], θ [rad])``.
+    angles : array_like, shape (n,)
+        Beam angles [rad] relative to θ.
+    max_range : float
+        Largest range [m]; beams that hit nothing closer return it.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Ranges [m] in ``[0, max_range]``; all 0 if the pose is in an occupied cell.
+    """
+    u, w, theta = _grid_frame(map, pose)
+    max_range = _check_max_range(max_range)
+    angles = np.asarray(angles, dtype=float).reshape(-1)
+    occupied_up = map.occupied[::-1]               # row 0 = bottom row, so row index grows with y
+    if _blocked(occupied_up, math.floor(u), math.floor(w)):
+        return np.zeros(angles.shape)
+    phi = theta + angles
+    dx, dy = np.cos(phi), np.sin(phi)
+    return np.array([_traverse(occupied_up, u, w, float(a), float(b), max_range, map.resolution)
+                     for a, b in zip(dx, dy)])
+
+
+# ============================================================ fast path
+def _runs(sides: np.ndarray):
+    """Maximal runs of equal non-zero values along axis 1 of ``sides`` (n_lines, n_cells).
+
+    Returns ``(line, start, stop, side)``: run ``k`` covers cells ``start..stop-1`` of
+    line ``line``, all with value ``side``.
+    """
+    n_lines, n_cells = sides.shape
+    padded = np.zeros((n_lines, n_cells + 2), dtype=np.int8)
+    padded[:, 1:-1] = sides
+    change = padded[:, 1:] != padded[:, :-1]                 # between padded k and k+1
+    start_line, start = np.nonzero(change & (padded[:, 1:] != 0))
+    stop_line, stop = np.nonzero(change & (padded[:, :-1] != 0))
+    assert np.array_equal(start_line, stop_line)
+    return start_line, start, stop, padded[start_line, start + 1]
+
+
+def _boundary_segments(grid_map: OccupancyMap):
+    """The free/occupied cell boundaries of a map, merged into maximal segments.
+
+    In grid units (x = column index, y = row index counted from the bottom), a
+    vertical segment lies on the line ``x = line`` for ``lo <= y <= hi``, a
+    horizontal one on ``y = line`` for ``lo <= x <= hi``. ``side`` is +1 when the
+    occupied cell is on the positive side of the line (x or y larger), −1 when it
+    is on the negative side. The map is surrounded by occupied cells, so its border
+    facing free cells is included.
+
+    Returns
+    -------
+    vertical, horizontal : numpy.ndarray, shape (4, n_segments)
+        Rows ``line, lo, hi, side`` (float64).
+    """
+    cached = grid_map._cache.get("lidar_edges")
+    if cached is not None:
+        return cached
+    occupied_up = np.pad(grid_map.occupied[::-1], 1, constant_values=True).astype(np.int8)
+    # Vertical boundaries x = k (k = 0..n_cols): cell k-1 on the left, cell k on the right.
+    left, right = occupied_up[1:-1, :-1], occupied_up[1:-1, 1:]
+    line, lo, hi, side = _runs((right - left).T)           # lines indexed by k, cells by row
+    vertical = np.array([line, lo, hi, side], dtype=float)
+    # Horizontal boundaries y = k (k = 0..n_rows): row k-1 below, row k above.
+    below, above = occupied_up[:-1, 1:-1], occupied_up[1:, 1:-1]
+    line, lo, hi, side = _runs(above - below)
+    horizontal = np.array([line, lo, hi, side], dtype=float)
+    for array in (vertical, horizontal):
+        array.setflags(write=False)
+    grid_map._cache["lidar_edges"] = cached = (vertical, horizontal)
+    return cached
+
+
+@dataclass(frozen=True)
+class _Buckets:
+    """Boundary segments near each square bucket of a coarse grid over the map (grid units).
+
+    ``segments[b] = (vertical, horizontal)``: the rows ``line, lo, hi, side`` of the
+    segments within reach of bucket ``b`` (see :func:`_boundary_segments`).
+    """
+
+    size: float                          # bucket side [cells]
+    n_x: int
+    segments: list
+
+
+def _segment_gap(segments: np.ndarray, vertical: bool, box_lo_x, box_hi_x, box_lo_y, box_hi_y):
+    """Euclidean distance [cells] between each axis-aligned segment and each box (boxes x segments)."""
+    line, lo, hi = segments[0], segments[1], segments[2]
+    x_lo, x_hi, y_lo, y_hi = (line, line, lo, hi) if vertical else (lo, hi, line, line)
+    gap_x = np.maximum(0.0, np.maximum(x_lo[None] - box_hi_x[:, None], box_lo_x[:, None] - x_hi[None]))
+    gap_y = np.maximum(0.0, np.maximum(y_lo[None] - box_hi_y[:, None], box_lo_y[:, None] - y_hi[None]))
+    return np.hypot(gap_x, gap_y)
+
+
+def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
+    """Segments within ``reach`` [cells] of each bucket, cached per map and reach."""
+    key = f"lidar_buckets:{reach!r}"
+    cached = grid_map._cache.get(key)
+    if cached is not None:
+        return cached
+    vertical, horizontal = _boundary_segments(grid_map)
+    n_rows, n_cols = grid_map.shape
+    size = max(0.5 * reach, 4.0, max(n_rows, n_cols) / 32.0)
+    n_x, n_y = math.ceil(n_cols / size), math.ceil(n_rows / size)
+    index_x, index_y = np.meshgrid(np.arange(n_x), np.arange(n_y))
+    box_lo_x, box_lo_y = (index_x.ravel() * size, index_y.ravel() * size)
+    box_hi_x, box_hi_y = box_lo_x + size, box_lo_y + size
+    near_v = _segment_gap(vertical, True, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
+    near_h = _segment_gap(horizontal, False, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
+    segments = [(np.ascontiguousarray(vertical[:, near_v[b]]), np.ascontiguousarray(horizontal[:, near_h[b]]))
+                for b in range(n_x * n_y)]
+    grid_map._cache[key] = cached = _Buckets(size=size, n_x=n_x, segments=segments)
+    return cached
+
+
+def _first_crossing(segments, p_n, p_t, d_n, d_t):
+    """Smallest beam parameter ``t > 0`` [cells] at which each beam crosses a facing segment.
+
+    The segments lie on lines ``n = line`` (``n`` is x for vertical segments, y for
+    horizontal ones; ``s`` is the other coordinate) and span ``lo <= s <= hi``. A
+    beam ``p + t d`` crosses the line at ``t = (line − p_n)/d_n`` and is on the
+    segment there when ``t`` lies between the parameters at which it passes
+    ``s = lo`` and ``s = hi``, ``(lo − p_s)/d_s`` and ``(hi − p_s)/d_s``, ends
+    included (the traversal's corner rule). These are the very quotients the
+    traversal compares. Only segments whose occupied side faces the origin,
+    ``side · (line − p_n) > 0``, can be entered from free space.
+
+    Parameters
+    ----------
+    segments : numpy.ndarray, shape (4, n)
+        Rows ``line, lo, hi, side`` of one orientation.
+    p_n, p_t : float
+        Beam origin [cells]: the coordinate normal to the segments and the one along them.
+    d_n, d_t : numpy.ndarray, shape (n_beams,)
+        Beam direction components, normal to and along the segments.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_beams,)
+        ``inf`` where no facing segment is crossed.
+    """
+    line, lo, hi, side = segments
+    distance = line - p_n
+    facing = side * distance > 0
+    d_n, d_t = d_n[:, None], d_t[:, None]
+    t = distance[facing] / d_n                  # (n_beams, n_facing)
+    t_lo = (lo[facing] - p_t) / d_t             # ±inf or nan for a beam parallel to the segments:
+    t_hi = (hi[facing] - p_t) / d_t             # then the product below is -inf (inside) or nan/+inf
+    on_segment = ((t - t_lo) * (t - t_hi) <= 0.0) & (t > 0.0)
+    return np.min(t, axis=1, where=on_segment, initial=math.inf)
+
+
+def _touching(segments, p_n, p_t) -> bool:
+    """True if the origin lies on a segment whose occupied side is the negative one.
+
+    From such a point, beams heading to the negative side enter the occupied cell
+    at ``t = 0``; those beams are left to the reference traversal.
+    """
+    line, lo, hi, side = segments
+    return bool(np.any((line == p_n) & (side < 0) & (lo <= p_t) & (p_t <= hi)))
+
+
+def _cast(grid_map: OccupancyMap, pose, angles, max_range):
+    """Exact ranges [m] (unclipped below) and whether the pose is in an occupied cell."""
+    u, w, theta = _grid_frame(grid_map, pose)
+    max_range = _check_max_range(max_range)
+    angles = np.asarray(angles, dtype=float).reshape(-1)
+    occupied_up = grid_map.occupied[::-1]
+    col, row = math.floor(u), math.floor(w)
+    if _blocked(occupied_up, col, row):
+        return np.zeros(angles.shape), True
+    resolution = grid_map.resolution
+    buckets = _buckets(grid_map, max_range / resolution + 1.0)
+    vertical, horizontal = buckets.segments[int(w // buckets.size) * buckets.n_x + int(u // buckets.size)]
+    phi = theta + angles
+    dx, dy = np.cos(phi), np.sin(phi)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # beams (nearly) parallel to a line
+        t = np.minimum(_first_crossing(vertical, u, w, dx, dy), _first_crossing(horizontal, w, u, dy, dx))
+    ranges = np.minimum(t * resolution, max_range)
+    # Degenerate geometry (an origin exactly on a grid line): leave the affected beams
+    # to the traversal, whose half-open cell convention then decides.
+    redo = None
+    if u == col:
+        redo = (dx == 0) | ((dx < 0) & _touching(vertical, u, w))
+    if w == row:
+        more = (dy == 0) | ((dy < 0) & _touching(horizontal, w, u))
+        redo = more if redo is None else redo | more
+    if redo is not None and redo.any():
+        for i in np.flatnonzero(redo):
+            ranges[i] = _traverse(occupied_up, u, w, float(dx[i]), float(dy[i]), max_range, resolution)
+    return ranges, False
+
+
+def cast_rays(map: OccupancyMap, pose, angles, max_range: float) -> np.ndarray:
+    """Exact ranges [m] along beams from ``pose``: the fast equivalent of :func:`scan_reference`.
+
+    Intersects the beams with the map's merged free/occupied cell boundaries
+    (see the module docstring); agrees with the traversal to the last bit. No
+    noise and no ``min_range`` clipping: use it for any range-limited query, e.g.
+    "how far can the robot drive straight ahead?" or "is the goal in line of
+    sight?" (``cast_rays(map, (x, y, bearing), [0.0], distance)[0] == distance``).
+
+    Parameters
+    ----------
+    map : OccupancyMap
+        The world; cells outside it count as occupied.
+    pose : array_like, shape (3,)
+        ``(x [m], y [m], θ [rad])``.
+    angles : array_like, shape (n,)
+        Beam angles [rad] relative to θ.
+    max_range : float
+        Largest range [m]. Per-map precomputation is cached per ``max_range``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Ranges [m] in ``[0, max_range]``; all 0 if the pose is in an occupied cell.
+    """
+    return _cast(map, pose, angles, max_range)[0]
