@@ -1,0 +1,300 @@
+"""rlnav_edu.agents.dqn: targets by hand, counters, truncation, reproducibility, files, CartPole."""
+
+from __future__ import annotations
+
+import zipfile
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+
+from rlnav_edu.agents import ALGORITHMS, DQN, load_agent
+from rlnav_edu.agents.dqn import double_dqn_target, dqn_target
+from rlnav_edu.experiments import evaluate, train
+
+SMALL = {"hidden": (32, 32), "buffer_size": 5_000, "learning_starts": 200, "epsilon": (1.0, 0.1, 1_000)}
+
+
+# ----------------------------------------------------------------------------- targets by hand
+
+
+def test_dqn_target_by_hand_with_terminal_masking():
+    q_target_next = np.array([[1.0, 2.0], [3.0, 0.5], [-1.0, -2.0]])
+    rewards = np.array([1.0, -1.0, 0.0])
+    terminated = np.array([False, True, False])
+    target = dqn_target(q_target_next, rewards, terminated, 0.9)
+    np.testing.assert_allclose(target, [1.0 + 0.9 * 2.0, -1.0, 0.9 * -1.0])
+
+
+def test_double_dqn_target_uses_online_argmax_and_target_value():
+    q_online_next = np.array([[5.0, 1.0], [0.0, 2.0], [1.0, 1.0]])  # argmax 0, 1, and a tie -> 0
+    q_target_next = np.array([[1.0, 2.0], [3.0, 0.5], [7.0, 9.0]])
+    rewards = np.array([1.0, 0.0, 0.0])
+    terminated = np.array([False, False, True])
+    target = double_dqn_target(q_online_next, q_target_next, rewards, terminated, 0.5)
+    np.testing.assert_allclose(target, [1.0 + 0.5 * 1.0, 0.5 * 0.5, 0.0])
+    # plain DQN takes the target network's own max: 2.0 and 3.0, larger (the overestimation)
+    plain = dqn_target(q_target_next, rewards, terminated, 0.5)
+    np.testing.assert_allclose(plain, [2.0, 1.5, 0.0])
+    assert np.all(target <= plain)
+
+
+def test_targets_keep_float32_and_accept_per_sample_discounts():
+    q = np.ones((3, 2), dtype=np.float32)
+    rewards = np.zeros(3, dtype=np.float32)
+    target = double_dqn_target(q, q, rewards, np.zeros(3, bool), np.array([0.5, 0.25, 1.0], np.float32))
+    assert target.dtype == np.float32
+    np.testing.assert_allclose(target, [0.5, 0.25, 1.0])
+    assert dqn_target(q, rewards, [0, 1, 0], 0.9).dtype == np.float32  # 0/1 flags work as bool
+    with pytest.raises(ValueError, match="must have shape"):
+        dqn_target(q, np.zeros(2), np.zeros(2, bool), 0.9)
+    with pytest.raises(ValueError, match="one shape"):
+        double_dqn_target(np.ones((3, 3)), q, rewards, np.zeros(3, bool), 0.9)
+
+
+# ----------------------------------------------------------------------------- the agent's pieces
+
+
+def _batch(rng, n=64, obs_dim=4, n_actions=2):
+    return {
+        "obs": rng.standard_normal((n, obs_dim)).astype(np.float32),
+        "actions": rng.integers(0, n_actions, n),
+        "rewards": rng.standard_normal(n).astype(np.float32),
+        "next_obs": rng.standard_normal((n, obs_dim)).astype(np.float32),
+        "terminated": rng.random(n) < 0.5,
+    }
+
+
+def test_update_descends_the_loss_on_a_fixed_batch():
+    agent = DQN(4, 2, hidden=(32,), lr=1e-3, target_update=10**6, seed=0)
+    batch = _batch(np.random.default_rng(0))
+    first = agent.update(batch)
+    assert set(first) == {"loss", "q_mean"} and agent.updates == 1
+    q = agent.q_values(batch["obs"])
+    assert first["q_mean"] == pytest.approx(float(q[np.arange(64), batch["actions"]].mean()), abs=1e-2)
+    losses = [agent.update(batch)["loss"] for _ in range(300)]
+    assert losses[-1] < 0.5 * first["loss"]
+    # the target network has not moved (no hard copy yet)
+    assert not np.array_equal(agent.target.flat_params, agent.online.flat_params)
+
+
+def test_update_with_a_batch_of_another_size_and_importance_weights():
+    agent = DQN(3, 4, hidden=(8,), seed=0)
+    batch = _batch(np.random.default_rng(1), n=10, obs_dim=3, n_actions=4)
+    batch["weights"] = np.linspace(0.1, 1.0, 10).astype(np.float32)
+    assert np.isfinite(agent.update(batch)["loss"])
+
+
+def test_counters_are_environment_steps():
+    agent = DQN(4, 2, **{**SMALL, "learning_starts": 100}, train_freq=2, target_update=50, seed=0)
+    frame = train(agent, gym.make("CartPole-v1"), steps=300, seed=0)
+    assert agent.steps == 300 == frame["length"].sum()
+    assert agent.updates == len([t for t in range(101, 301) if t % 2 == 0])
+    np.testing.assert_array_equal(agent.target.flat_params, agent.online.flat_params)  # copy at 300
+    train(agent, gym.make("CartPole-v1"), steps=1, seed=1)
+    assert agent.steps == 301  # a second train continues the counters
+
+
+def test_soft_target_updates_follow_every_update():
+    agent = DQN(4, 2, **SMALL, tau=0.1, seed=0)
+    before = agent.target.flat_params.copy()
+    agent.update(_batch(np.random.default_rng(0)))
+    np.testing.assert_allclose(agent.target.flat_params, 0.9 * before + 0.1 * agent.online.flat_params,
+                               rtol=1e-5, atol=1e-7)
+
+
+def test_epsilon_falls_linearly_from_the_first_step():
+    agent = DQN(4, 2, epsilon=(1.0, 0.1, 1_000), seed=0)
+    assert agent.current_epsilon() == 1.0
+    agent.steps = 500
+    assert agent.current_epsilon() == pytest.approx(0.55)
+    agent.steps = 5_000
+    assert agent.current_epsilon() == pytest.approx(0.1)
+
+
+def test_training_frame_columns_and_reproducibility():
+    def run():
+        agent = DQN(4, 2, **SMALL, seed=3)
+        return train(agent, gym.make("CartPole-v1"), steps=1_500, seed=3), agent
+
+    (first, agent), (second, _) = run(), run()
+    assert {"loss", "q_mean", "epsilon"} <= set(first.columns)
+    pd.testing.assert_frame_equal(first, second)
+    assert first["loss"].iloc[0] != first["loss"].iloc[0]  # NaN: no update in the first episode
+    assert first["loss"].notna().iloc[-1] and np.all(np.diff(first["epsilon"]) <= 0)
+    other = train(DQN(4, 2, **SMALL, seed=4), gym.make("CartPole-v1"), steps=1_500, seed=3)
+    assert not other["return"].equals(first["return"])
+    assert isinstance(agent.greedy(np.zeros(4, np.float32)), int)
+
+
+class OneStateWorld(gym.Env):
+    """One state. Action 0: reward 1, the episode terminates. Action 1: reward 0.5, it goes on.
+
+    With gamma = 0.9, Q(1) = 0.5 / (1 - 0.9) = 5 > Q(0) = 1 -- but wrapped in a time limit
+    of one step, every episode that takes action 1 is *truncated* at once. Only an agent
+    that bootstraps through the truncation learns that action 1 is better.
+    """
+
+    observation_space = gym.spaces.Box(0.0, 1.0, (1,), np.float32)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.ones(1, np.float32), {}
+
+    def step(self, action):
+        terminated = int(action) == 0
+        return np.ones(1, np.float32), 1.0 if terminated else 0.5, terminated, False, {}
+
+
+class TruncationAsTermination(gym.Wrapper):
+    """The classic bug, for the control experiment: a time limit reported as termination."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated or truncated, False, info
+
+
+def _one_state_agent():
+    return DQN(1, 2, hidden=(16,), lr=3e-3, gamma=0.9, batch_size=32, buffer_size=2_000, learning_starts=100,
+               train_freq=1, target_update=50, epsilon=(1.0, 0.2, 500), seed=0)
+
+
+def test_truncation_bootstraps_in_a_one_state_world():
+    env = gym.wrappers.TimeLimit(OneStateWorld(), max_episode_steps=1)
+    agent = _one_state_agent()
+    train(agent, env, steps=3_000, seed=0)
+    q = agent.q_values(np.ones(1, np.float32))
+    assert agent.greedy(np.ones(1, np.float32)) == 1
+    assert q[0] == pytest.approx(1.0, abs=0.3) and q[1] == pytest.approx(5.0, abs=1.0)
+    # control: the same agent fed truncations as terminations learns the wrong action
+    wrong = _one_state_agent()
+    train(wrong, TruncationAsTermination(gym.wrappers.TimeLimit(OneStateWorld(), max_episode_steps=1)),
+          steps=3_000, seed=0)
+    assert wrong.greedy(np.ones(1, np.float32)) == 0
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"replay": "prioritized", "replay_kwargs": {"beta_steps": 1_000}},
+        {"replay": "collision", "replay_kwargs": {"collision_reward": 1.0, "collision_batch": 8}},
+        {"n_step": 3},
+        {"dueling": True, "loss": "mse", "max_grad_norm": None, "lr_decay": (50, 0.5)},
+        {"double": False},
+    ],
+    ids=["prioritized", "collision", "n-step", "d3qn-mse", "dqn"],
+)
+def test_variants_train(options):
+    agent = DQN(4, 2, **SMALL, seed=0, **options)
+    frame = train(agent, gym.make("CartPole-v1"), steps=600, seed=0)
+    assert frame["loss"].notna().any() and np.isfinite(frame["loss"].dropna()).all()
+    if options.get("replay") == "prioritized":
+        assert agent.replay.tree.total != pytest.approx(len(agent.replay))  # priorities were updated
+    if options.get("replay") == "collision":
+        # CartPole pays 1 every step, so with collision_reward=1 every step is routed to the
+        # collision ring and minibatches come from it alone
+        assert len(agent.replay.collisions) == 600 and len(agent.replay.regular) == 0
+    if "lr_decay" in options:
+        assert agent.optimizer.lr < agent.lr
+
+
+def test_algo_names_and_errors():
+    assert DQN(4, 2, double=False).algo == "dqn"
+    assert DQN(4, 2).algo == "ddqn"
+    assert DQN(4, 2, dueling=True).algo == "d3qn"
+    assert all(ALGORITHMS[name] is DQN for name in ("dqn", "ddqn", "d3qn"))
+    with pytest.raises(ValueError, match="replay must be one of"):
+        DQN(4, 2, replay="reservoir")
+    with pytest.raises(ValueError, match="loss must be one of"):
+        DQN(4, 2, loss="l1")
+    with pytest.raises(ValueError, match="batch_size must be an integer"):
+        DQN(4, 2, batch_size=0)
+    with pytest.raises(ValueError, match="epsilon must be"):
+        DQN(4, 2, epsilon=(1.0, 0.1))
+
+
+def test_two_stream_network_option():
+    network = {"type": "two_stream", "goal_dim": 3, "n_beams": 24, "n_actions": 5, "goal_hidden": [8],
+               "channels": [4], "kernels": [5], "paddings": [2], "head": [16], "padding_mode": "circular"}
+    agent = DQN(27, 5, network=network, seed=0)
+    batch = _batch(np.random.default_rng(0), n=64, obs_dim=27, n_actions=5)
+    assert np.isfinite(agent.update(batch)["loss"])
+    assert agent.q_values(batch["obs"][0]).shape == (5,)
+
+
+# ----------------------------------------------------------------------------- files
+
+
+def test_save_load_gives_identical_q_values(tmp_path):
+    agent = DQN(4, 2, **SMALL, dueling=True, seed=0)
+    train(agent, gym.make("CartPole-v1"), steps=800, seed=0)
+    path = agent.save(tmp_path / "agent.npz")
+    loaded = DQN.load(path, seed=1)
+    obs = np.random.default_rng(0).standard_normal((20, 4)).astype(np.float32)
+    np.testing.assert_array_equal(loaded.q_values(obs), agent.q_values(obs))
+    np.testing.assert_array_equal(loaded.target.flat_params, agent.target.flat_params)
+    np.testing.assert_array_equal(loaded.optimizer.exp_avg_sq[0], agent.optimizer.exp_avg_sq[0])
+    assert (loaded.algo, loaded.steps, loaded.updates, loaded.optimizer.t) == (
+        "d3qn", agent.steps, agent.updates, agent.optimizer.t)
+    assert len(loaded.replay) == 0  # the replay is not saved
+    assert type(load_agent(path)) is DQN
+    train(loaded, gym.make("CartPole-v1"), steps=200, seed=1)  # training continues after loading
+    assert loaded.steps == agent.steps + 200
+
+
+def test_bad_files_are_refused_clearly(tmp_path):
+    agent = DQN(4, 2, hidden=(8,), seed=0)
+    path = agent.save(tmp_path / "agent.npz")
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(ValueError, match=r"truncated\.npz"):
+        DQN.load(truncated)
+    # an archive with an object array (loading it would need pickle)
+    with np.load(path) as archive:
+        contents = {name: archive[name] for name in archive.files}
+    contents["online"] = np.array([{"evil": 1}], dtype=object)
+    sneaky = tmp_path / "object.npz"
+    np.savez(sneaky, **contents)
+    with pytest.raises(ValueError, match="object arrays"):
+        DQN.load(sneaky)
+    # weights that do not fit the architecture in the config
+    contents["online"] = np.zeros(3, np.float32)
+    np.savez(tmp_path / "short.npz", **contents)
+    with pytest.raises(ValueError, match="online weights"):
+        DQN.load(tmp_path / "short.npz")
+    # another algorithm's file
+    from rlnav_edu.agents import QLearning
+
+    q_path = QLearning(3, 2).save(tmp_path / "q.npz")
+    with pytest.raises(ValueError, match="expected one of"):
+        DQN.load(q_path)
+    assert zipfile.is_zipfile(path)
+
+
+# ----------------------------------------------------------------------------- CartPole, for real
+
+
+@pytest.mark.slow
+def test_ddqn_with_default_hyperparameters_solves_cartpole():
+    """Chunks of 5,000 steps up to 50,000; after each, a greedy evaluation over 20 episodes.
+
+    Solved: the evaluation mean reaches 475 after some chunk. Needed on 2 of 3 seeds.
+    A seed stops once it has solved, and the test once two seeds have.
+    """
+    solved, record = 0, {}
+    for seed in (0, 1, 2):
+        agent = DQN(4, 2, seed=seed)  # the defaults: DDQN, 128 x 128, rl-zoo settings
+        env, eval_env = gym.make("CartPole-v1"), gym.make("CartPole-v1")
+        record[seed] = []
+        for chunk in range(10):
+            train(agent, env, steps=5_000, seed=seed if chunk == 0 else None)
+            mean = float(evaluate(agent, eval_env, 20, seed=1_000 + chunk)["return"].mean())
+            record[seed].append(round(mean, 1))
+            if mean >= 475:
+                solved += 1
+                break
+        if solved == 2:
+            break
+    assert solved >= 2, f"greedy means after each 5k chunk, per seed: {record}"
