@@ -112,10 +112,11 @@ def plot_trajectories(grid_map: OccupancyMap | None, trajectories, ax: Axes | No
                         color=colours.get(outcome, "tab:blue" if outcomes is None else "0.45"),
                         arrows=0)
     if outcomes is not None:
-        for outcome, colour in (*colours.items(), ("other", "0.45")):
-            count = sum(1 for o in outcomes if (o == outcome) or (outcome == "other" and o not in colours))
-            if count:
-                ax.plot([], [], "-", color=colour, label=f"{outcome} ({count})")
+        names = list(dict.fromkeys(outcomes))
+        for outcome in sorted(names, key=lambda o: (o not in colours, list(colours).index(o)
+                                                     if o in colours else 0, str(o))):
+            ax.plot([], [], "-", color=colours.get(outcome, "0.45"),
+                    label=f"{outcome} ({sum(1 for o in outcomes if o == outcome)})")
         ax.legend(loc="upper right", fontsize=8)
     return ax
 
