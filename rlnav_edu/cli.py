@@ -31,9 +31,16 @@ __all__ = ["AGENT_OPTIONS", "CommandError", "build_parser", "main"]
 #: :func:`rlnav_edu.factory.make_agent` when given (dest = flag without dashes,
 #: dashes turned to underscores).
 AGENT_OPTIONS: list[tuple[str, type, str]] = [
-    ("--alpha", float, "step size α (tabular default 0.5)"),
-    ("--gamma", float, "discount γ (tabular default 1.0)"),
-    ("--epsilon", float, "exploration rate ε of the ε-greedy policy (tabular default 0.1)"),
+    ("--alpha", float, "step size α (tabular default 0.5; linear default 0.5/tilings, 0.2/tilings on "
+                       "nav-sectors)"),
+    ("--gamma", float, "discount γ (default 1.0; linear on nav-sectors 0.99)"),
+    ("--epsilon", float, "exploration rate ε of the ε-greedy policy (tabular default 0.1; linear 0.1, "
+                         "0 on Mountain Car)"),
+    ("--tilings", int, "linear-sarsa/linear-q on Box observations: number of tilings (default 8)"),
+    ("--tiles", int, "linear-sarsa/linear-q: tiles per dimension of each tiling (default 8 for up to 2 "
+                     "dimensions, else 4)"),
+    ("--hash-size", int, "linear-sarsa/linear-q: hash the tiles into this many weights (default: no "
+                         "hashing up to 65536 features)"),
 ]
 
 DEMO_ALGOS = ("sarsa", "q-learning")
@@ -367,7 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
                                             "learning_curve.png to --out.")
     train.add_argument("--world", required=True, help=world_help)
     train.add_argument("--algo", required=True,
-                       help="algorithm: q-learning, sarsa, expected-sarsa, double-q, ...")
+                       help="algorithm: q-learning, sarsa, expected-sarsa, double-q, linear-sarsa, "
+                            "linear-q, ...")
     train.add_argument("--episodes", type=_positive, default=500, help="training episodes (default 500)")
     train.add_argument("--seed", type=int, default=0, help="seed of the agent and the env (default 0)")
     train.add_argument("--out", default=None, metavar="DIR",

@@ -21,9 +21,11 @@ from typing import Any
 import gymnasium as gym
 
 from rlnav_edu.agents import Agent, DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
+from rlnav_edu.agents.linear import LinearQLearning, LinearSarsa
 
-__all__ = ["BUILDERS", "WORLDS", "agent_factory", "build_tabular", "check_compatible", "discrete_sizes",
-           "make_agent", "make_world", "resolve_world"]
+__all__ = ["BUILDERS", "LINEAR_DEFAULTS", "WORLDS", "agent_factory", "build_linear", "build_tabular",
+           "check_compatible", "discrete_sizes", "linear_features", "make_agent", "make_world",
+           "resolve_world"]
 
 #: CLI world name -> (gymnasium id, extra ``gymnasium.make`` keyword arguments).
 WORLDS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -31,6 +33,12 @@ WORLDS: dict[str, tuple[str, dict[str, Any]]] = {
     "windy": ("rlnav_edu/WindyGridworld-v0", {}),
     "four-rooms": ("rlnav_edu/FourRooms-v0", {}),
     "frozen-4x4": ("rlnav_edu/FrozenLake4x4-v0", {}),
+    # Sutton & Barto's Mountain Car has no time limit; gymnasium's 200 steps would cut
+    # off the first episodes of Figure 10.2 (they take thousands of steps).
+    "mountain-car": ("MountainCar-v0", {"max_episode_steps": 10_000}),
+    # The robot room through the S4 wrappers: tabular agents / tile-coded linear agents.
+    "nav-quantized": ("rlnav_edu/NavQuantized-v0", {}),
+    "nav-sectors": ("rlnav_edu/NavSectors-v0", {}),
 }
 
 
@@ -93,12 +101,96 @@ def build_tabular(cls: type[Agent], env: gym.Env, seed: int | None, *, alpha: fl
     return cls(n_states, n_actions, alpha=alpha, gamma=gamma, epsilon=epsilon, seed=seed)
 
 
+#: Per-world defaults of the linear builders (by gymnasium id); other worlds get ``"*"``.
+#: Mountain Car is Sutton & Barto's Figure 10.2 setting (α = 0.5/8 for 8 tilings, ε = 0:
+#: zero weights are optimistic when every reward is −1). The robot world's rewards are
+#: near 0 except at the goal, so it explores with ε = 0.1 and discounts with γ = 0.99.
+LINEAR_DEFAULTS: dict[str, dict[str, float]] = {
+    "MountainCar-v0": {"alpha_per_tiling": 0.5, "gamma": 1.0, "epsilon": 0.0},
+    "rlnav_edu/NavSectors-v0": {"alpha_per_tiling": 0.2, "gamma": 0.99, "epsilon": 0.1},
+    "*": {"alpha_per_tiling": 0.5, "gamma": 1.0, "epsilon": 0.1},
+}
+
+#: Largest unhashed tile coder the linear builders make; bigger ones hash into this many weights.
+LINEAR_MAX_FEATURES = 2**16
+
+
+def linear_features(env: gym.Env, algo: str, tilings: int | None = None, tiles: int | None = None,
+                    size: int | None = None):
+    """The feature map the linear builders use for ``env``'s observation space.
+
+    * ``Discrete`` observations: one-hot features (the tabular case); ``tilings``,
+      ``tiles`` and ``size`` do not apply.
+    * A bounded 1-D ``Box``: a :class:`~rlnav_edu.features.TileCoder` with ``tilings``
+      tilings (default 8) of ``tiles`` tiles per dimension (default 8 for up to two
+      dimensions, 4 above), hashed into ``size`` weights (default: no hashing up to
+      :data:`LINEAR_MAX_FEATURES` features, that many above).
+
+    Raises
+    ------
+    ValueError
+        Another space, an unbounded Box, or tile options on a Discrete space.
+    """
+    from rlnav_edu.features import OneHot, TileCoder, box_bounds
+
+    space = env.observation_space
+    if isinstance(space, gym.spaces.Discrete) and int(space.start) == 0:
+        given = [f"--{name}" for name, value in (("tilings", tilings), ("tiles", tiles), ("hash-size", size))
+                 if value is not None]
+        if given:
+            raise ValueError(f"option(s) {', '.join(given)} apply only to Box observations; world "
+                             f"{_world_name(env)!r} has Discrete observations (algorithm {algo!r} uses "
+                             "one-hot features there)")
+        return OneHot(int(space.n))
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise ValueError(f"algorithm {algo!r} needs Discrete or flat Box observations; world "
+                         f"{_world_name(env)!r} has observation space {_one_line(space)}")
+    try:
+        low, high = box_bounds(space)
+    except ValueError:
+        raise ValueError(f"algorithm {algo!r} tile-codes the observations but world {_world_name(env)!r} has "
+                         f"unbounded observation space {_one_line(space)}; wrap it to bounded "
+                         "observations") from None
+    n_tilings = 8 if tilings is None else tilings
+    tiles_per_dim = (8 if space.shape[0] <= 2 else 4) if tiles is None else tiles
+    for name, value in (("tilings", n_tilings), ("tiles", tiles_per_dim), ("hash-size", size)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+            raise ValueError(f"--{name} must be a positive integer, got {value!r}")
+    if size is None and n_tilings * (tiles_per_dim + 1) ** space.shape[0] > LINEAR_MAX_FEATURES:
+        size = LINEAR_MAX_FEATURES
+    return TileCoder(low, high, n_tilings=n_tilings, tiles_per_dim=tiles_per_dim, size=size)
+
+
+def build_linear(cls: type[Agent], env: gym.Env, seed: int | None, *, alpha: float | None = None,
+                 gamma: float | None = None, epsilon: float | None = None, tilings: int | None = None,
+                 tiles: int | None = None, hash_size: int | None = None) -> Agent:
+    """A linear agent of class ``cls`` on :func:`linear_features` of the env's observations.
+
+    Unset hyper-parameters come from :data:`LINEAR_DEFAULTS` for the env's id; the
+    default step size is ``alpha_per_tiling / tilings`` (1 tiling for one-hot features).
+    """
+    space = env.action_space
+    if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
+        raise ValueError(f"algorithm {cls.algo!r} needs Discrete actions (starting at 0); world "
+                         f"{_world_name(env)!r} has action space {_one_line(space)}")
+    features = linear_features(env, cls.algo, tilings, tiles, hash_size)
+    spec = getattr(env, "spec", None)
+    defaults = LINEAR_DEFAULTS.get(spec.id if spec is not None else "", LINEAR_DEFAULTS["*"])
+    n_active = getattr(features, "n_tilings", 1)
+    return cls(features, int(space.n),
+               alpha=defaults["alpha_per_tiling"] / n_active if alpha is None else alpha,
+               gamma=defaults["gamma"] if gamma is None else gamma,
+               epsilon=defaults["epsilon"] if epsilon is None else epsilon, seed=seed)
+
+
 #: Algorithm name -> ``builder(env, seed, **options) -> Agent``.
 BUILDERS: dict[str, Callable[..., Agent]] = {
     QLearning.algo: functools.partial(build_tabular, QLearning),
     Sarsa.algo: functools.partial(build_tabular, Sarsa),
     ExpectedSarsa.algo: functools.partial(build_tabular, ExpectedSarsa),
     DoubleQLearning.algo: functools.partial(build_tabular, DoubleQLearning),
+    LinearSarsa.algo: functools.partial(build_linear, LinearSarsa),
+    LinearQLearning.algo: functools.partial(build_linear, LinearQLearning),
 }
 
 
@@ -160,6 +252,17 @@ def check_compatible(agent: Agent, env: gym.Env) -> None:
         if not isinstance(space, gym.spaces.Discrete) or int(space.n) != int(n_actions):
             raise ValueError(f"the {agent.algo!r} agent has {n_actions} actions, world {world!r} has "
                              f"action space {_one_line(space)}")
+    features = getattr(agent, "features", None)
+    if features is not None:  # linear agents: the feature map must fit the observations
+        space = env.observation_space
+        n_dims = getattr(features, "n_dims", None)
+        n_states = getattr(features, "n_states", None)
+        if n_dims is not None and (not isinstance(space, gym.spaces.Box) or space.shape != (n_dims,)):
+            raise ValueError(f"the {agent.algo!r} agent's features expect observations of shape ({n_dims},), "
+                             f"world {world!r} has observation space {_one_line(space)}")
+        if n_states is not None and (not isinstance(space, gym.spaces.Discrete) or int(space.n) != n_states):
+            raise ValueError(f"the {agent.algo!r} agent has one-hot features for {n_states} states, world "
+                             f"{world!r} has observation space {_one_line(space)}")
     obs_dim = getattr(agent, "obs_dim", None)
     if obs_dim is not None:
         space = env.observation_space

@@ -23,6 +23,11 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # Continuous navigation (rlnav_edu.worlds.nav): the bundled room, a 24-beam LiDAR, random
     # start and goal; takes map= and every NavWorld option. 500 = NavWorld's own max_steps.
     "rlnav_edu/Nav-v0": ("rlnav_edu.worlds.nav:NavWorld", 500, {}),
+    # Nav-v0 seen through the S4 observation wrappers (rlnav_edu.worlds.wrappers): a Discrete
+    # quantised state for tabular agents, a small Box (sector minima, distance, sin/cos bearing)
+    # for tile coding. Both take the wrapper's keywords and every NavWorld option.
+    "rlnav_edu/NavQuantized-v0": ("rlnav_edu.worlds.wrappers:quantized_nav", 500, {}),
+    "rlnav_edu/NavSectors-v0": ("rlnav_edu.worlds.wrappers:sector_nav", 500, {}),
 }
 
 

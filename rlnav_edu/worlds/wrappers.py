@@ -28,7 +28,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["NavObservationReducer", "QuantizedNavObservation", "SectorNavObservation"]
+__all__ = ["NavObservationReducer", "QuantizedNavObservation", "SectorNavObservation", "quantized_nav",
+           "sector_nav"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -257,3 +258,24 @@ class SectorNavObservation(gym.ObservationWrapper):
         out[self.n_sectors + 1] = math.sin(bearing)
         out[self.n_sectors + 2] = math.cos(bearing)
         return np.clip(out, -1.0, 1.0, out=out)
+
+
+def quantized_nav(*, n_sectors: int = 4, range_edges: Sequence[float] = (0.3, 0.6), n_bearing_bins: int = 8,
+                  distance_edges: Sequence[float] = (0.5, 1.5), fov: float = TWO_PI,
+                  **nav_kwargs) -> QuantizedNavObservation:
+    """Entry point of ``rlnav_edu/NavQuantized-v0``: a NavWorld (``nav_kwargs``) seen through
+    :class:`QuantizedNavObservation` (the other keywords), for tabular agents."""
+    from rlnav_edu.worlds.nav import NavWorld
+
+    return QuantizedNavObservation(NavWorld(**nav_kwargs), n_sectors=n_sectors, range_edges=range_edges,
+                                   n_bearing_bins=n_bearing_bins, distance_edges=distance_edges, fov=fov)
+
+
+def sector_nav(*, n_sectors: int = 4, range_cap: float | None = None, distance_cap: float | None = None,
+               fov: float = TWO_PI, **nav_kwargs) -> SectorNavObservation:
+    """Entry point of ``rlnav_edu/NavSectors-v0``: a NavWorld (``nav_kwargs``) seen through
+    :class:`SectorNavObservation` (the other keywords), for tile coding."""
+    from rlnav_edu.worlds.nav import NavWorld
+
+    return SectorNavObservation(NavWorld(**nav_kwargs), n_sectors=n_sectors, range_cap=range_cap,
+                                distance_cap=distance_cap, fov=fov)
