@@ -31,14 +31,13 @@ __all__ = ["AGENT_OPTIONS", "CommandError", "build_parser", "main"]
 #: :func:`rlnav_edu.factory.make_agent` when given (dest = flag without dashes,
 #: dashes turned to underscores).
 AGENT_OPTIONS: list[tuple[str, type, str]] = [
-    ("--alpha", float, "step size α (tabular default 0.5; linear default 0.5/tilings, 0.2/tilings on "
-                       "nav-sectors)"),
+    ("--alpha", float, "step size α (tabular default 0.5; linear default 0.5/tilings)"),
     ("--gamma", float, "discount γ (default 1.0; linear on nav-sectors 0.99)"),
     ("--epsilon", float, "exploration rate ε of the ε-greedy policy (tabular default 0.1; linear 0.1, "
                          "0 on Mountain Car)"),
     ("--tilings", int, "linear-sarsa/linear-q on Box observations: number of tilings (default 8)"),
     ("--tiles", int, "linear-sarsa/linear-q: tiles per dimension of each tiling (default 8 for up to 2 "
-                     "dimensions, else 4)"),
+                     "dimensions, else 4; 2 on nav-sectors)"),
     ("--hash-size", int, "linear-sarsa/linear-q: hash the tiles into this many weights (default: no "
                          "hashing up to 65536 features)"),
 ]

@@ -104,10 +104,12 @@ def build_tabular(cls: type[Agent], env: gym.Env, seed: int | None, *, alpha: fl
 #: Per-world defaults of the linear builders (by gymnasium id); other worlds get ``"*"``.
 #: Mountain Car is Sutton & Barto's Figure 10.2 setting (α = 0.5/8 for 8 tilings, ε = 0:
 #: zero weights are optimistic when every reward is −1). The robot world's rewards are
-#: near 0 except at the goal, so it explores with ε = 0.1 and discounts with γ = 0.99.
+#: near 0 except at the goal, so it explores with ε = 0.1 and discounts with γ = 0.99; its
+#: 7-D input learns fastest with coarse tiles (2 per dimension: measured online success
+#: ≈ 0.55 over episodes 800–1000 against ≈ 0.30 with 3 and ≈ 0.10 with 4, one seed).
 LINEAR_DEFAULTS: dict[str, dict[str, float]] = {
     "MountainCar-v0": {"alpha_per_tiling": 0.5, "gamma": 1.0, "epsilon": 0.0},
-    "rlnav_edu/NavSectors-v0": {"alpha_per_tiling": 0.2, "gamma": 0.99, "epsilon": 0.1},
+    "rlnav_edu/NavSectors-v0": {"alpha_per_tiling": 0.5, "gamma": 0.99, "epsilon": 0.1, "tiles": 2},
     "*": {"alpha_per_tiling": 0.5, "gamma": 1.0, "epsilon": 0.1},
 }
 
@@ -173,9 +175,11 @@ def build_linear(cls: type[Agent], env: gym.Env, seed: int | None, *, alpha: flo
     if not isinstance(space, gym.spaces.Discrete) or int(space.start) != 0:
         raise ValueError(f"algorithm {cls.algo!r} needs Discrete actions (starting at 0); world "
                          f"{_world_name(env)!r} has action space {_one_line(space)}")
-    features = linear_features(env, cls.algo, tilings, tiles, hash_size)
     spec = getattr(env, "spec", None)
     defaults = LINEAR_DEFAULTS.get(spec.id if spec is not None else "", LINEAR_DEFAULTS["*"])
+    if tiles is None and "tiles" in defaults and isinstance(env.observation_space, gym.spaces.Box):
+        tiles = int(defaults["tiles"])
+    features = linear_features(env, cls.algo, tilings, tiles, hash_size)
     n_active = getattr(features, "n_tilings", 1)
     return cls(features, int(space.n),
                alpha=defaults["alpha_per_tiling"] / n_active if alpha is None else alpha,

@@ -300,3 +300,54 @@ def test_mountain_car_sarsa_reaches_book_performance():
         late.append(lengths[90:].mean())
     assert max(late) < 200, late
     assert np.mean(late) < 180, late
+
+
+# ------------------------------------------------------------ factory and CLI
+def test_builders_pick_features_and_per_world_defaults():
+    from rlnav_edu.factory import make_agent, make_world
+
+    car = make_agent("linear-sarsa", make_world("mountain-car"), 0)
+    assert isinstance(car, LinearSarsa) and isinstance(car.features, TileCoder)
+    assert (car.features.n_tilings, car.features.tiles_per_dim, car.features.size) == (8, 8, None)
+    assert (car.alpha, car.gamma, car.epsilon) == (0.5 / 8, 1.0, 0.0)
+    custom = make_agent("linear-q", make_world("mountain-car"), 0, tilings=4, tiles=5, hash_size=64,
+                        alpha=0.1)
+    assert isinstance(custom, LinearQLearning) and custom.features.n_features == 64 and custom.alpha == 0.1
+    cliff = make_agent("linear-q", make_world("cliff"), 0)
+    assert isinstance(cliff.features, OneHot) and cliff.features.n_features == 48
+    robot = make_agent("linear-sarsa", make_world("nav-sectors"), 0)
+    assert robot.features.tiles_per_dim == 2 and (robot.gamma, robot.epsilon) == (0.99, 0.1)
+    robot_big = make_agent("linear-sarsa", make_world("nav-sectors"), 0, tiles=6)
+    assert robot_big.features.size == 2**16  # 8 * 7^7 tiles would not fit: hashed
+
+
+def test_builders_reject_what_they_cannot_handle():
+    from rlnav_edu.factory import make_agent, make_world
+
+    with pytest.raises(ValueError, match=r"option\(s\) --tilings apply only to Box observations"):
+        make_agent("linear-sarsa", make_world("cliff"), 0, tilings=4)
+    with pytest.raises(ValueError, match="unbounded observation space"):
+        make_agent("linear-q", gym.make("CartPole-v1"), 0)
+    with pytest.raises(ValueError, match="option 'tilings' does not apply to algorithm 'sarsa'"):
+        make_agent("sarsa", make_world("cliff"), 0, tilings=4)
+    with pytest.raises(ValueError, match="--tiles must be a positive integer"):
+        make_agent("linear-sarsa", make_world("mountain-car"), 0, tiles=0)
+
+
+def test_cli_trains_and_evaluates_a_linear_agent(tmp_path, capsys):
+    from rlnav_edu.cli import main
+
+    out = tmp_path / "run"
+    assert main(["train", "--world", "mountain-car", "--algo", "linear-sarsa", "--episodes", "3",
+                 "--tilings", "4", "--out", str(out)]) == 0
+    assert "trained linear-sarsa on MountainCar-v0 for 3 episodes" in capsys.readouterr().out
+    agent = load_agent(out / "agent.npz")
+    assert isinstance(agent, LinearSarsa) and agent.features.n_tilings == 4
+    assert main(["eval", "--world", "mountain-car", "--agent", str(out / "agent.npz"), "--episodes", "1",
+                 "--out", str(tmp_path / "eval")]) == 0
+    assert main(["eval", "--world", "cliff", "--agent", str(out / "agent.npz"), "--episodes", "1",
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "agent has 3 actions" in capsys.readouterr().err
+    assert main(["train", "--world", "cliff", "--algo", "linear-q", "--tiles", "3", "--episodes", "1",
+                 "--out", str(tmp_path / "bad2")]) == 2
+    assert not (tmp_path / "bad").exists() and not (tmp_path / "bad2").exists()
