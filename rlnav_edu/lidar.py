@@ -348,16 +348,24 @@ def _boundary_segments(grid_map: OccupancyMap):
 
 
 @dataclass(frozen=True)
-class _Buckets:
-    """Boundary segments near each square bucket of a coarse grid over the map (grid units).
+class _NearSegments:
+    """The vertical then the horizontal boundary segments near one bucket, ready for casting."""
 
-    ``segments[b] = (vertical, horizontal)``: the rows ``line, lo, hi, side`` of the
-    segments within reach of bucket ``b`` (see :func:`_boundary_segments`).
-    """
+    vertical: np.ndarray                 # (4, n_vertical): line, lo, hi, side
+    horizontal: np.ndarray               # (4, n_horizontal)
+    bounds: np.ndarray                   # (3, n): line, lo, hi of both, vertical first
+    side: np.ndarray                     # (n,)
+    origin_index: np.ndarray             # (3, n): 0 where u is subtracted from ``bounds``, 1 where w
+    n_vertical: int
+
+
+@dataclass(frozen=True)
+class _Buckets:
+    """Boundary segments near each square bucket of a coarse grid over the map (grid units)."""
 
     size: float                          # bucket side [cells]
     n_x: int
-    segments: list
+    near: list                           # [bucket_row * n_x + bucket_col] -> _NearSegments
 
 
 def _segment_gap(segments: np.ndarray, vertical: bool, box_lo_x, box_hi_x, box_lo_y, box_hi_y):
@@ -367,6 +375,17 @@ def _segment_gap(segments: np.ndarray, vertical: bool, box_lo_x, box_hi_x, box_l
     gap_x = np.maximum(0.0, np.maximum(x_lo[None] - box_hi_x[:, None], box_lo_x[:, None] - x_hi[None]))
     gap_y = np.maximum(0.0, np.maximum(y_lo[None] - box_hi_y[:, None], box_lo_y[:, None] - y_hi[None]))
     return np.hypot(gap_x, gap_y)
+
+
+def _near_segments(vertical: np.ndarray, horizontal: np.ndarray) -> _NearSegments:
+    n_vertical = vertical.shape[1]
+    both = np.hstack([vertical, horizontal])
+    origin_index = np.zeros((3, both.shape[1]), dtype=np.intp)
+    origin_index[1:, :n_vertical] = 1            # vertical: line − u, lo − w, hi − w
+    origin_index[0, n_vertical:] = 1             # horizontal: line − w, lo − u, hi − u
+    return _NearSegments(vertical=np.ascontiguousarray(vertical), horizontal=np.ascontiguousarray(horizontal),
+                         bounds=np.ascontiguousarray(both[:3]), side=both[3].copy(),
+                         origin_index=origin_index, n_vertical=n_vertical)
 
 
 def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
@@ -384,47 +403,45 @@ def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
     box_hi_x, box_hi_y = box_lo_x + size, box_lo_y + size
     near_v = _segment_gap(vertical, True, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
     near_h = _segment_gap(horizontal, False, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
-    segments = [(np.ascontiguousarray(vertical[:, near_v[b]]), np.ascontiguousarray(horizontal[:, near_h[b]]))
-                for b in range(n_x * n_y)]
-    grid_map._cache[key] = cached = _Buckets(size=size, n_x=n_x, segments=segments)
+    near = [_near_segments(vertical[:, near_v[b]], horizontal[:, near_h[b]]) for b in range(n_x * n_y)]
+    grid_map._cache[key] = cached = _Buckets(size=size, n_x=n_x, near=near)
     return cached
 
 
-def _first_crossing(segments, p_n, p_t, d_n, d_t):
+def _first_crossing(near: _NearSegments, u, w, dx, dy):
     """Smallest beam parameter ``t > 0`` [cells] at which each beam crosses a facing segment.
 
-    The segments lie on lines ``n = line`` (``n`` is x for vertical segments, y for
-    horizontal ones; ``s`` is the other coordinate) and span ``lo <= s <= hi``. A
-    beam ``p + t d`` crosses the line at ``t = (line − p_n)/d_n`` and is on the
-    segment there when ``t`` lies between the parameters at which it passes
-    ``s = lo`` and ``s = hi``, ``(lo − p_s)/d_s`` and ``(hi − p_s)/d_s``, ends
-    included (the traversal's corner rule). These are the very quotients the
-    traversal compares. Only segments whose occupied side faces the origin,
-    ``side · (line − p_n) > 0``, can be entered from free space.
-
-    Parameters
-    ----------
-    segments : numpy.ndarray, shape (4, n)
-        Rows ``line, lo, hi, side`` of one orientation.
-    p_n, p_t : float
-        Beam origin [cells]: the coordinate normal to the segments and the one along them.
-    d_n, d_t : numpy.ndarray, shape (n_beams,)
-        Beam direction components, normal to and along the segments.
+    A vertical segment lies on the line ``x = line`` and spans ``lo <= y <= hi``.
+    The beam ``(u, w) + t (dx, dy)`` crosses that line at ``t = (line − u)/dx`` and
+    is on the segment there when ``t`` lies between the parameters at which it
+    passes ``y = lo`` and ``y = hi``, ``(lo − w)/dy`` and ``(hi − w)/dy``, ends
+    included (the traversal's corner rule):
+    ``(t − t_lo)(t − t_hi) <= 0``. Horizontal segments likewise with x and y
+    swapped. These are the very quotients the traversal compares. Only segments
+    whose occupied side faces the origin, ``side · (line − u) > 0``, can be entered
+    from free space. A beam parallel to a segment gives ``t_lo, t_hi = ±inf`` (or
+    nan), for which the test is still right (the caller silences the warnings).
 
     Returns
     -------
     numpy.ndarray, shape (n_beams,)
         ``inf`` where no facing segment is crossed.
     """
-    line, lo, hi, side = segments
-    distance = line - p_n
-    facing = side * distance > 0
-    d_n, d_t = d_n[:, None], d_t[:, None]
-    t = distance[facing] / d_n                  # (n_beams, n_facing)
-    t_lo = (lo[facing] - p_t) / d_t             # ±inf or nan for a beam parallel to the segments:
-    t_hi = (hi[facing] - p_t) / d_t             # then the product below is -inf (inside) or nan/+inf
-    on_segment = ((t - t_lo) * (t - t_hi) <= 0.0) & (t > 0.0)
-    return np.min(t, axis=1, where=on_segment, initial=math.inf)
+    # Numerators line − p_normal, lo − p_along, hi − p_along; keep the facing segments.
+    numer = near.bounds - np.array((u, w))[near.origin_index]
+    facing = near.side * numer[0] > 0
+    numer = numer[:, facing]
+    n_v = np.count_nonzero(facing[:near.n_vertical])
+    quotients = np.empty((3, dx.shape[0], numer.shape[1]))          # t, t_lo, t_hi per beam and segment
+    np.divide(numer[:, None, :n_v], np.array((dx, dy, dy))[:, :, None], out=quotients[:, :, :n_v])
+    np.divide(numer[:, None, n_v:], np.array((dy, dx, dx))[:, :, None], out=quotients[:, :, n_v:])
+    t, t_lo, t_hi = quotients
+    np.subtract(t_lo, t, out=t_lo)                                   # in place: these arrays are big
+    np.subtract(t_hi, t, out=t_hi)
+    np.multiply(t_lo, t_hi, out=t_lo)
+    on_segment = t_lo <= 0.0
+    on_segment &= t > 0.0
+    return np.minimum.reduce(t, axis=1, where=on_segment, initial=math.inf)
 
 
 def _touching(segments, p_n, p_t) -> bool:
@@ -448,19 +465,19 @@ def _cast(grid_map: OccupancyMap, pose, angles, max_range):
         return np.zeros(angles.shape), True
     resolution = grid_map.resolution
     buckets = _buckets(grid_map, max_range / resolution + 1.0)
-    vertical, horizontal = buckets.segments[int(w // buckets.size) * buckets.n_x + int(u // buckets.size)]
+    near = buckets.near[int(w // buckets.size) * buckets.n_x + int(u // buckets.size)]
     phi = theta + angles
     dx, dy = np.cos(phi), np.sin(phi)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # beams (nearly) parallel to a line
-        t = np.minimum(_first_crossing(vertical, u, w, dx, dy), _first_crossing(horizontal, w, u, dy, dx))
+        t = _first_crossing(near, u, w, dx, dy)
     ranges = np.minimum(t * resolution, max_range)
     # Degenerate geometry (an origin exactly on a grid line): leave the affected beams
     # to the traversal, whose half-open cell convention then decides.
     redo = None
     if u == col:
-        redo = (dx == 0) | ((dx < 0) & _touching(vertical, u, w))
+        redo = (dx == 0) | ((dx < 0) & _touching(near.vertical, u, w))
     if w == row:
-        more = (dy == 0) | ((dy < 0) & _touching(horizontal, w, u))
+        more = (dy == 0) | ((dy < 0) & _touching(near.horizontal, w, u))
         redo = more if redo is None else redo | more
     if redo is not None and redo.any():
         for i in np.flatnonzero(redo):
