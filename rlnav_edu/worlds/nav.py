@@ -415,7 +415,7 @@ class NavWorld(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         return render_frame(self.map, self.pose, self.goal_xy, self.radius, self.goal_tolerance,
-                            self.lidar.angles, self.ranges, self.trail)
+                            self.lidar.angles, self.ranges, self.trail, max_range=self.lidar.max_range)
 
 
 # ================================================================ helpers
@@ -456,10 +456,12 @@ _RGB = {"free": (245, 245, 245), "occupied": (45, 45, 55), "trail": (120, 160, 2
 
 
 def render_frame(grid_map: OccupancyMap, pose, goal, radius: float, goal_tolerance: float,
-                 angles, ranges, trail, max_pixels: int = 480) -> np.ndarray:
+                 angles, ranges, trail, max_range: float | None = None,
+                 max_pixels: int = 480) -> np.ndarray:
     """Draw the world into an RGB array (uint8, H x W x 3), with numpy only.
 
     One map cell is ``scale = max(1, max_pixels // max(n_rows, n_cols))`` pixels.
+    Rays are drawn for every beam, a hit dot only where the range is below ``max_range``.
     """
     scale = max(1, max_pixels // max(grid_map.shape))
     image = np.empty((grid_map.n_rows * scale, grid_map.n_cols * scale, 3), dtype=np.uint8)
@@ -497,7 +499,8 @@ def render_frame(grid_map: OccupancyMap, pose, goal, radius: float, goal_toleran
     ends_y = y + np.asarray(ranges) * np.sin(beams)
     for xb, yb in zip(ends_x, ends_y):
         line(x, y, xb, yb, _RGB["ray"])
-    for xb, yb in zip(ends_x, ends_y):
+    hits = np.ones(ends_x.shape, bool) if max_range is None else np.asarray(ranges) < max_range
+    for xb, yb in zip(ends_x[hits], ends_y[hits]):
         disk(xb, yb, 0.0, _RGB["hit"])
     disk(goal[0], goal[1], goal_tolerance, _RGB["goal"], ring=True)
     disk(goal[0], goal[1], radius / 3, _RGB["goal"])
