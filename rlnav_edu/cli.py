@@ -333,7 +333,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             cells = [divmod(int(s), grid.n_cols) for s in rollout["observations"]]
             plot_path(grid, cells, ax=ax, label=f"{algo} ({len(rollout['actions'])} steps)",
                       color=f"C{index}")
-        ax.legend(loc="upper left", fontsize="small")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
         ax.set_title("greedy paths after training (seed 0)")
         _write_figure(out / "paths.png", figure)
         written.append("paths.png")
