@@ -23,6 +23,9 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # Continuous navigation (rlnav_edu.worlds.nav): the bundled room, a 24-beam LiDAR, random
     # start and goal; takes map= and every NavWorld option. 500 = NavWorld's own max_steps.
     "rlnav_edu/Nav-v0": ("rlnav_edu.worlds.nav:NavWorld", 500, {}),
+    # Seed S2's docking task (rlnav_edu.worlds.docking): 3 m arena, tag on the top wall, a box on
+    # the approach in half of the episodes. 200 = DockingWorld's own max_steps.
+    "rlnav_edu/Docking-v0": ("rlnav_edu.worlds.docking:DockingWorld", 200, {}),
     # Nav-v0 seen through the S4 observation wrappers (rlnav_edu.worlds.wrappers): a Discrete
     # quantised state for tabular agents, a small Box (sector minima, distance, sin/cos bearing)
     # for tile coding. Both take the wrapper's keywords and every NavWorld option.
