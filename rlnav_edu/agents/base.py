@@ -134,7 +134,15 @@ def save_npz(path: str | os.PathLike, algo: str, config: dict[str, Any],
     np.savez(buffer, **payload)
     path.parent.mkdir(parents=True, exist_ok=True)
     _atomic_write(path, buffer.getvalue())
+    _readable(path)
     return path
+
+
+def _readable(path: Path) -> None:
+    """Give a file written through a temporary file the usual mode (0o666 minus the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
 
 
 def load_npz(path: str | os.PathLike,
