@@ -44,6 +44,7 @@ from rlnav_edu.maps import OccupancyMap
 
 __all__ = [
     "cell_clearance_bounds",
+    "clearance_lower_bound",
     "disk_collides",
     "distance_to_obstacles",
     "free_components",
@@ -270,6 +271,23 @@ def _checker(grid_map: OccupancyMap, radius: float) -> _DiskChecker:
     return checker
 
 
+def clearance_lower_bound(grid_map: OccupancyMap, x: float, y: float, cap: float) -> float:
+    """A lower bound [m] of ``d(x, y)`` (the clearance of the point), exact enough up to ``cap``.
+
+    One lookup in :func:`cell_clearance_bounds` (0 outside the map). If it is at
+    least ``r + L``, a disk of radius ``r`` moving along any path of length ``L``
+    from ``(x, y)`` cannot collide, since ``d`` is 1-Lipschitz.
+    """
+    bounds, pad = cell_clearance_bounds(grid_map, cap)
+    x0, y0 = grid_map.origin
+    res = grid_map.resolution
+    i = math.floor((x - x0) / res) + pad
+    j = math.floor((y - y0) / res) + pad
+    if 0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1]:
+        return float(bounds[j, i])
+    return 0.0
+
+
 def max_substep(radius: float, resolution: float) -> float:
     """Longest sub-step [m] of the swept test: ``min(radius, resolution) / 2``.
 
@@ -334,12 +352,8 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
     pose = np.asarray(pose, dtype=float)
     length = abs(v) * dt if path_length is None else float(path_length)
     res = grid_map.resolution
-    x0, y0 = grid_map.origin
     x, y = float(pose[0]), float(pose[1])
-    bounds, pad = cell_clearance_bounds(grid_map, radius + length)
-    i = math.floor((x - x0) / res) + pad
-    j = math.floor((y - y0) / res) + pad
-    if 0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1] and bounds[j, i] >= radius + length:
+    if clearance_lower_bound(grid_map, x, y, radius + length) >= radius + length:
         return np.asarray(motion(pose, v, omega, dt), dtype=float), False, float(dt)
     checker = _checker(grid_map, radius)
     if checker.collides(x, y):

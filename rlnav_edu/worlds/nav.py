@@ -233,6 +233,10 @@ class NavWorld(gym.Env):
         # Longest centre path of one command [m] (the skid-steer centre slides at
         # most at v; with x_icr = 0 it has no lateral speed).
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
+        self._reach = self.radius + max(self._path_lengths)
+        origin = np.zeros(3)
+        self._displacements = [tuple(float(c) for c in self._motion(a)(origin, v, w, self.dt))
+                               for a, (v, w) in enumerate(self.commands)]
         self._free_cells = None
         self.pose = np.zeros(3)
         self.goal_xy = np.zeros(2)
@@ -248,7 +252,7 @@ class NavWorld(gym.Env):
         if collision.disk_collides(self.map, pose[:2], self.radius):
             raise ValueError(f"NavWorld: start {tuple(pose)} collides: a disk of radius {self.radius} m "
                              f"there overlaps an occupied cell or leaves the map {self.map.name!r}")
-        pose[2] = math.atan2(math.sin(pose[2]), math.cos(pose[2]))
+        pose[2] = _wrap(float(pose[2]))
         return pose
 
     def _checked_goal(self, goal) -> np.ndarray:
@@ -346,15 +350,27 @@ class NavWorld(gym.Env):
         a = int(action)
         if not 0 <= a < len(self.commands):
             raise ValueError(f"NavWorld: action {action!r} is outside Discrete({len(self.commands)})")
-        v, omega = self.commands[a]
-        self.pose, collided, _ = collision.sweep_arc(
-            self.map, self.pose, v, omega, self.dt, self.radius, motion=self._motion(a),
-            path_length=self._path_lengths[a])
+        x, y, theta = self.pose.tolist()
+        length = self._path_lengths[a]
+        if collision.clearance_lower_bound(self.map, x, y, self._reach) >= self.radius + length:
+            # Nothing within reach of the path: move without sampling it. Every motion model
+            # here commutes with rigid motions, so the end pose is the command's body-frame
+            # displacement (computed once by the model itself) applied at the current pose.
+            dx, dy, dtheta = self._displacements[a]
+            cos_t, sin_t = math.cos(theta), math.sin(theta)
+            x, y, theta = x + cos_t * dx - sin_t * dy, y + sin_t * dx + cos_t * dy, _wrap(theta + dtheta)
+            self.pose = np.array([x, y, theta])
+            collided = False
+        else:
+            v, omega = self.commands[a]
+            self.pose, collided, _ = collision.sweep_arc(
+                self.map, self.pose, v, omega, self.dt, self.radius, motion=self._motion(a),
+                path_length=length)
+            x, y, theta = self.pose.tolist()
         self.steps += 1
         self.ranges = self._scan()
         if self.render_mode is not None:
-            self.trail.append((float(self.pose[0]), float(self.pose[1])))
-        x, y, theta = self.pose.tolist()
+            self.trail.append((x, y))
         gx, gy = self.goal_xy.tolist()
         distance = math.hypot(gx - x, gy - y)
         error = _wrap(math.atan2(gy - y, gx - x) - theta)
@@ -420,8 +436,10 @@ class NavWorld(gym.Env):
 
 # ================================================================ helpers
 def _wrap(angle: float) -> float:
-    """An angle [rad] wrapped to (-π, π]."""
-    return math.atan2(math.sin(angle), math.cos(angle))
+    """An angle [rad] wrapped to (-π, π] (as :func:`rlnav_edu.kinematics.wrap_angle`, for floats)."""
+    if -math.pi < angle <= math.pi:
+        return angle
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
 def _positive(value, name: str, unit: str) -> float:
