@@ -42,6 +42,7 @@ __all__ = [
     "TURTLEBOT3_LIDAR",
     "Lidar",
     "beam_angles",
+    "beam_cells",
     "cast_rays",
     "scan_reference",
 ]
@@ -220,12 +221,14 @@ def _blocked(occupied_up: np.ndarray, col: int, row: int) -> bool:
     return not (0 <= col < n_cols and 0 <= row < n_rows) or bool(occupied_up[row, col])
 
 
-def _traverse(occupied_up, u, w, dx, dy, max_range, resolution) -> float:
-    """Amanatides & Woo traversal of one beam from ``(u, w)`` [cells] along ``(dx, dy)``.
+def _walk(occupied_up, u, w, dx, dy):
+    """Amanatides & Woo: the cells a beam from ``(u, w)`` [cells] along ``(dx, dy)`` enters, in order.
 
     ``t_x`` and ``t_y`` are the beam parameters [cells] at which it crosses the
     next vertical and the next horizontal cell boundary; the smaller one says
-    which neighbour the beam enters next. Returns the range [m].
+    which neighbour the beam enters next. Yields ``(t, col, row, blocked)`` per
+    cell entered (``row`` counted from the bottom); the walk ends at the first
+    blocked cell (outside the map everything is blocked, so it always ends).
     """
     col, row = math.floor(u), math.floor(w)
     step_col = 1 if dx > 0 else -1
@@ -236,27 +239,73 @@ def _traverse(occupied_up, u, w, dx, dy, max_range, resolution) -> float:
     t_y = (next_y - w) / dy if dy != 0 else math.inf
     while True:
         t = min(t_x, t_y)
-        if t * resolution > max_range:
-            return max_range
         if t_x < t_y:
             col += step_col
-            hit = _blocked(occupied_up, col, row)
+            blocked = _blocked(occupied_up, col, row)
         elif t_y < t_x:
             row += step_row
-            hit = _blocked(occupied_up, col, row)
+            blocked = _blocked(occupied_up, col, row)
         else:                                     # through a corner: any of three cells blocks
-            hit = (_blocked(occupied_up, col + step_col, row) or _blocked(occupied_up, col, row + step_row)
-                   or _blocked(occupied_up, col + step_col, row + step_row))
+            blocked = (_blocked(occupied_up, col + step_col, row)
+                       or _blocked(occupied_up, col, row + step_row)
+                       or _blocked(occupied_up, col + step_col, row + step_row))
             col += step_col
             row += step_row
-        if hit:
-            return t * resolution
+        yield t, col, row, blocked
+        if blocked:
+            return
         if t == t_x:
             next_x += step_col
             t_x = (next_x - u) / dx
         if t == t_y:
             next_y += step_row
             t_y = (next_y - w) / dy
+
+
+def _traverse(occupied_up, u, w, dx, dy, max_range, resolution) -> float:
+    """Range [m] of one beam: where :func:`_walk` first enters a blocked cell, or ``max_range``."""
+    for t, _, _, blocked in _walk(occupied_up, u, w, dx, dy):
+        if t * resolution > max_range:
+            return max_range
+        if blocked:
+            return t * resolution
+    raise AssertionError("unreachable: the walk ends in a blocked cell")
+
+
+def beam_cells(map: OccupancyMap, pose, angle: float, max_range: float):
+    """The cells one beam passes through, as the traversal visits them (for figures and lessons).
+
+    Parameters
+    ----------
+    map : OccupancyMap
+    pose : array_like, shape (3,)
+        ``(x [m], y [m], θ [rad])``.
+    angle : float
+        Beam angle [rad] relative to θ.
+    max_range : float
+        Range [m] at which the walk stops.
+
+    Returns
+    -------
+    rows, cols : numpy.ndarray of int, shape (k,)
+        Map cell indices (row 0 = top, as ``map.occupied``), starting with the pose's
+        cell; the last one is the blocked cell hit, if any within range (it may lie
+        outside the map).
+    distances : numpy.ndarray, shape (k,)
+        Distance [m] along the beam at which each cell is entered (0 for the first).
+    """
+    u, w, theta = _grid_frame(map, pose)
+    max_range = _check_max_range(max_range)
+    occupied_up = map.occupied[::-1]
+    cells = [(0.0, math.floor(u), math.floor(w))]
+    if not _blocked(occupied_up, cells[0][1], cells[0][2]):
+        phi = np.array([theta + float(angle)])
+        for t, col, row, _ in _walk(occupied_up, u, w, float(np.cos(phi)[0]), float(np.sin(phi)[0])):
+            if t * map.resolution > max_range:
+                break
+            cells.append((t, col, row))
+    t, cols, rows_up = (np.array(values) for values in zip(*cells))
+    return map.n_rows - 1 - rows_up.astype(int), cols.astype(int), t * map.resolution
 
 
 def scan_reference(map: OccupancyMap, pose, angles, max_range: float) -> np.ndarray:

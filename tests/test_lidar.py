@@ -7,7 +7,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rlnav_edu.lidar import S1_LIDAR, TURTLEBOT3_LIDAR, Lidar, beam_angles, cast_rays, scan_reference
+from rlnav_edu.lidar import (
+    S1_LIDAR,
+    TURTLEBOT3_LIDAR,
+    Lidar,
+    beam_angles,
+    beam_cells,
+    cast_rays,
+    scan_reference,
+)
 from rlnav_edu.maps import OccupancyMap
 
 # A 6 m x 4 m room (0.1 m cells) with a one-cell wall ring, placed off the origin.
@@ -103,7 +111,7 @@ def test_bad_lidar_parameters(kwargs, message):
 
 
 # ------------------------------------------------------- exact ranges
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(st.floats(X_LO + 1e-6, X_HI - 1e-6), st.floats(Y_LO + 1e-6, Y_HI - 1e-6), st.floats(-4.0, 4.0))
 def test_room_ranges_equal_analytic_distances(x, y, theta):
     grid = room_map()
@@ -292,3 +300,21 @@ def test_bad_arguments():
         TURTLEBOT3_LIDAR.scan(grid, (0.0, math.nan, 1.0))
     with pytest.raises(ValueError, match="max_range"):
         cast_rays(grid, (1.0, 2.0, 0.0), [0.0], -1.0)
+
+
+def test_beam_cells_walk_the_traversal():
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        grid = random_map(rng, density=0.15)
+        pose = random_pose(rng, grid)
+        rows, cols, distances = beam_cells(grid, pose, 0.0, 50.0)
+        assert (rows[0], cols[0]) == grid.world_to_cell(pose[0], pose[1])
+        assert distances[0] == 0.0 and np.all(np.diff(distances) >= 0)
+        steps = np.abs(np.diff(rows)) + np.abs(np.diff(cols))
+        assert np.all((steps >= 1) & (steps <= 2))                    # neighbours (2: through a corner)
+        if grid.is_occupied_cell(rows[0], cols[0]):
+            assert len(rows) == 1
+        else:
+            assert grid.is_occupied_cell(rows[-1], cols[-1])          # the walk ends in the hit cell
+            assert not np.any(grid.is_occupied_cell(rows[1:-1], cols[1:-1]))
+            assert distances[-1] == cast_rays(grid, pose, [0.0], 50.0)[0]

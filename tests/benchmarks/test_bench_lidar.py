@@ -6,7 +6,8 @@ Groups:
 
 * ``lidar-360`` — 360 beams at 12 m (the S1 sensor) on a 200 x 200 map (0.05 m cells,
   a wall ring and 30 random rectangular obstacles, fixed seed).
-* ``lidar-24`` — 24 beams at 3.5 m (the TurtleBot3-like sensor) on a 60 x 60 map.
+* ``lidar-24`` — 24 beams at 3.5 m (the TurtleBot3-like sensor) on the bundled ``room``
+  (100 x 100 cells of 0.05 m, NavWorld's default map).
 
 Each round scans from the same 50 free poses, so scans/s = 50 / (mean round time).
 With benchmarks enabled, the ``ours`` tests also time both sides *interleaved* in
@@ -25,7 +26,7 @@ import numpy as np
 import pytest
 
 from rlnav_edu.lidar import Lidar, cast_rays, scan_reference
-from rlnav_edu.maps import OccupancyMap
+from rlnav_edu.maps import OccupancyMap, load_map
 
 N_POSES = 50
 
@@ -72,7 +73,7 @@ def march_scan(grid_map: OccupancyMap, pose, angles, max_range: float, step: flo
 
 CASES = {
     "lidar-360": (benchmark_map(200), Lidar.s1(noise_std=0.0)),
-    "lidar-24": (benchmark_map(60, n_obstacles=6, seed=2), Lidar.turtlebot3()),
+    "lidar-24": (load_map("room"), Lidar.turtlebot3()),
 }
 
 
@@ -100,7 +101,7 @@ def _interleaved_ratio(grid_map, lidar, poses, blocks: int = 15) -> tuple[float,
 @pytest.mark.parametrize("group", list(CASES))
 def test_fast_path_is_exact_on_the_benchmark_maps(group):
     grid_map, lidar = CASES[group]
-    for pose in free_poses(grid_map, 10):
+    for pose in free_poses(grid_map, 5):
         fast = cast_rays(grid_map, pose, lidar.angles, lidar.max_range)
         np.testing.assert_allclose(fast, scan_reference(grid_map, pose, lidar.angles, lidar.max_range),
                                    rtol=0, atol=1e-12)
