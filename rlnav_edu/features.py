@@ -272,7 +272,7 @@ class TileCoder(FeatureMap):
 
     # -- construction helpers -------------------------------------------------------------
     @classmethod
-    def from_space(cls, space, low=None, high=None, **kwargs) -> TileCoder:
+    def from_space(cls, space, *, low=None, high=None, **kwargs) -> TileCoder:
         """A tile coder over a Box space's bounds (see :func:`box_bounds`)."""
         low, high = box_bounds(space, low, high)
         return cls(low, high, **kwargs)
@@ -436,7 +436,17 @@ class TileCoder(FeatureMap):
         unhashed = self._unhashed_batch(x)
         return self._hash(unhashed) if self.size is not None else unhashed
 
-    def _unhashed_batch(self, x: np.ndarray) -> np.ndarray:
+    def coordinates(self, observations) -> np.ndarray:
+        """Tile coordinates :math:`c_{t,i}` of many observations, int array (N, n_tilings, d).
+
+        Tile :math:`c` of tiling :math:`t` spans
+        :math:`[\\text{low}_i + (c - b_{t,i}/n)\\, w_i,\\ \\text{low}_i + (c + 1 - b_{t,i}/n)\\, w_i)`
+        in dimension :math:`i` (what :func:`rlnav_edu.plotting.plot_tilings` draws).
+        """
+        x = np.asarray(observations, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != self.n_dims:
+            raise ValueError(f"TileCoder.coordinates expected observations of shape (N, {self.n_dims}), "
+                             f"got shape {x.shape}")
         n, T = self.n_tilings, self.tiles_per_dim
         u = (x - self.low) * self._scale
         w = self.wrap
@@ -446,7 +456,10 @@ class TileCoder(FeatureMap):
         q[:, w] = np.where(q[:, w] >= n * T, 0, q[:, w])
         coords = (q[:, None, :] + self.offsets[None, :, :]) // n  # (N, n_tilings, d)
         coords[:, :, w] %= T
-        return coords @ self._strides + self._tiling_base
+        return coords
+
+    def _unhashed_batch(self, x: np.ndarray) -> np.ndarray:
+        return self.coordinates(x) @ self._strides + self._tiling_base
 
     def _hash(self, unhashed: np.ndarray) -> np.ndarray:
         """Multiplicative hash of the unhashed index, folded into its tiling's block.
@@ -560,7 +573,7 @@ class _DenseBoxMap(FeatureMap):
         self._inverse_width = 1.0 / (self.high - self.low)
 
     @classmethod
-    def from_space(cls, space, low=None, high=None, **kwargs):
+    def from_space(cls, space, *, low=None, high=None, **kwargs):
         """The map over a Box space's bounds (see :func:`box_bounds`)."""
         low, high = box_bounds(space, low, high)
         return cls(low, high, **kwargs)

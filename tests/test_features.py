@@ -353,3 +353,30 @@ def test_configs_round_trip_through_json():
         feature_map_from_config({"kind": "Nope"})
     with pytest.raises(ValueError, match="bad OneHot config"):
         feature_map_from_config({"kind": "OneHot", "n_states": 3, "extra": 1})
+
+
+# ------------------------------------------------------------------------- figures
+def test_coordinates_match_the_indices_and_the_figures_draw():
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    from rlnav_edu.plotting import plot_cost_to_go, plot_tilings
+
+    coder = TileCoder([0.0, 0.0], [1.0, 1.0], n_tilings=4, tiles_per_dim=4)
+    point = np.array([0.37, 0.61])
+    coords = coder.coordinates(point[None, :])[0]
+    assert [decode(coder, i)[1] for i in coder(point)] == coords.tolist()
+    ax = plot_tilings(coder, point=point)
+    shaded = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_fill()]
+    assert len(shaded) == 4  # one active tile per tiling
+    for patch in shaded:  # each shaded tile contains the point
+        x, y = patch.get_xy()
+        assert x <= point[0] < x + patch.get_width() and y <= point[1] < y + patch.get_height()
+    with pytest.raises(ValueError, match="two different dimensions"):
+        plot_tilings(coder, dims=(0, 0))
+    x, y = np.linspace(0, 1, 5), np.linspace(0, 2, 3)
+    ax3 = plot_cost_to_go(x, y, np.zeros((3, 5)), title="t")
+    assert ax3.get_title() == "t" and ax3.name == "3d"
+    with pytest.raises(ValueError, match=r"cost must have shape \(len\(y\), len\(x\)\) = \(3, 5\)"):
+        plot_cost_to_go(x, y, np.zeros((5, 3)))
+    plt.close("all")

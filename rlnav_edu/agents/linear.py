@@ -318,6 +318,17 @@ class LinearAgent(Agent):
         """:math:`\\hat q(s, \\cdot)` for an observation, shape (n_actions,)."""
         return action_values(self.w, self.features(obs))
 
+    def q_values_batch(self, observations) -> np.ndarray:
+        """:math:`\\hat q(s, \\cdot)` for many observations, shape (N, n_actions).
+
+        Vectorised for tile coders (:meth:`rlnav_edu.features.TileCoder.tiles`); used to
+        draw value surfaces such as Mountain Car's cost-to-go (Sutton & Barto Fig. 10.1).
+        """
+        tiles = getattr(self.features, "tiles", None)
+        if tiles is not None:
+            return self.w[:, tiles(observations)].sum(axis=-1).T
+        return np.stack([self.q_values(obs) for obs in observations])
+
     # ---------------------------------------------------------------- protocol
     def start(self, obs) -> int:
         phi = _check_features(self.w, self.features(obs), "features(obs)")
