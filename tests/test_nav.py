@@ -36,7 +36,8 @@ def open_map(n: int = 60) -> OccupancyMap:
 
 
 def test_defaults():
-    env = NavWorld()
+    env = NavWorld("room")
+    assert gym.make("rlnav_edu/Nav-v0").unwrapped.map.name == "room"
     assert env.map.name == "room" and env.map.resolution == 0.05
     assert env.commands == ACTION_SETS["tb3"] and env.action_space.n == 5
     assert env.observation_space.shape == (24 + 3,) and env.observation_space.dtype == np.float32
@@ -52,11 +53,11 @@ def test_action_sets():
     env = NavWorld(open_map(), actions=[(0.1, 0.0), (0.0, 1)])
     assert env.action_space.n == 2 and env.commands[1] == (0.0, 1.0)
     with pytest.raises(ValueError, match="expected one of tb3, s1, s0"):
-        NavWorld(actions="fast")
+        NavWorld("room", actions="fast")
     with pytest.raises(ValueError, match=r"list of \(v, ω\) pairs"):
-        NavWorld(actions=[1, 2])
+        NavWorld("room", actions=[1, 2])
     with pytest.raises(ValueError, match="robot='tank'; expected one of diff_drive"):
-        NavWorld(robot="tank")
+        NavWorld("room", robot="tank")
 
 
 def test_one_cell_wall_crossed_at_high_speed_collides():
@@ -131,7 +132,7 @@ def test_truncation_is_not_termination():
     assert flags == [(False, False)] * 4 + [(False, True)]
     made = gym.make("rlnav_edu/Nav-v0", map=open_map(), start=(1.0, 1.0, 0.0), goal=(2.0, 2.0),
                     actions=[(0.0, 1.0)])
-    assert made.spec.max_episode_steps == 500 == NavWorld().max_steps
+    assert made.spec.max_episode_steps == 500 == NavWorld("room").max_steps
     made.reset(seed=0)
     for step in range(500):
         _, _, terminated, truncated, _ = made.step(0)
@@ -154,18 +155,18 @@ def rollout(env, seed: int, n: int = 200):
 @pytest.mark.parametrize("robot", ["diff_drive", "skid_steer", "diff_drive_euler"])
 def test_same_seed_same_episode(robot):
     lidar = Lidar.turtlebot3(noise_std=0.01)
-    a = rollout(NavWorld(robot=robot, lidar=lidar), seed=3)
-    b = rollout(NavWorld(robot=robot, lidar=lidar), seed=3)
+    a = rollout(NavWorld("room", robot=robot, lidar=lidar), seed=3)
+    b = rollout(NavWorld("room", robot=robot, lidar=lidar), seed=3)
     assert len(a) == len(b)
     for x, y in zip(a, b):
         for u, w in zip(x, y):
             np.testing.assert_array_equal(u, w)
-    c = rollout(NavWorld(robot=robot, lidar=lidar), seed=4)
+    c = rollout(NavWorld("room", robot=robot, lidar=lidar), seed=4)
     assert not np.array_equal(a[0][0], c[0][0])
 
 
 def test_random_start_and_goal_constraints():
-    env = NavWorld(min_goal_distance=1.5)
+    env = NavWorld("room", min_goal_distance=1.5)
     env.reset(seed=0)
     starts = []
     for _ in range(60):
@@ -204,13 +205,13 @@ def test_reset_options_and_argument_errors():
     with pytest.raises(ValueError, match="goal must be"):
         NavWorld(open_map(), goal=(5.0, 1.0))
     with pytest.raises(ValueError, match="dt must be a positive"):
-        NavWorld(dt=0)
+        NavWorld("room", dt=0)
     with pytest.raises(ValueError, match="outside Discrete"):
         env.step(7)
 
 
 def test_observation_matches_its_definition():
-    env = NavWorld(start=(1.0, 2.0, 0.3), goal=(4.0, 4.5))
+    env = NavWorld("room", start=(1.0, 2.0, 0.3), goal=(4.0, 4.5))
     obs, info = env.reset(seed=0)
     ranges = env.lidar.scan(env.map, info["pose"])
     np.testing.assert_allclose(obs[:24], 2 * (ranges - 0.12) / (3.5 - 0.12) - 1, atol=1e-6)
@@ -225,7 +226,7 @@ def test_observation_matches_its_definition():
 @given(st.integers(0, 2**16), st.lists(st.integers(0, 5), min_size=1, max_size=60),
        st.sampled_from(["tb3", "s1", "s0"]))
 def test_observations_stay_in_bounds(seed, actions, action_set):
-    env = NavWorld(actions=action_set, lidar=Lidar.turtlebot3(noise_std=0.05))
+    env = NavWorld("room", actions=action_set, lidar=Lidar.turtlebot3(noise_std=0.05))
     obs, _ = env.reset(seed=seed)
     assert env.observation_space.contains(obs)
     for a in actions:
@@ -240,17 +241,37 @@ def test_motion_models():
     start = np.array([1.5, 2.0, 0.2])
     for robot, expected in [("diff_drive", diff_drive_exact(start, 0.15, 1.5, 0.25)),
                             ("diff_drive_euler", diff_drive_euler(start, 0.15, 1.5, 0.25))]:
-        env = NavWorld(robot=robot, start=start, goal=(4.0, 4.0))
+        env = NavWorld("room", robot=robot, start=start, goal=(4.0, 4.0))
         env.reset(seed=0)
         np.testing.assert_allclose(env.step(0)[4]["pose"], expected, atol=1e-15)
-    env = NavWorld(robot="skid_steer", start=start, goal=(4.0, 4.0), actions=[(0.0, 1.0)])
+    env = NavWorld("room", robot="skid_steer", start=start, goal=(4.0, 4.0), actions=[(0.0, 1.0)])
     env.reset(seed=0)
     pose = env.step(0)[4]["pose"]
     np.testing.assert_allclose(pose, [1.5, 2.0, 0.2 + 0.25 / SKID_STEER_CHI], atol=1e-12)
 
 
+@pytest.mark.parametrize("robot", ["diff_drive", "skid_steer", "diff_drive_euler"])
+def test_free_steps_equal_the_motion_model_at_every_heading(robot):
+    # Away from obstacles NavWorld composes the command's body-frame displacement with the
+    # pose instead of calling the model; both must give the model's pose, θ wrapped.
+    env = NavWorld(open_map(), robot=robot, actions="s1", start=(1.5, 1.5, 0.0), goal=(0.5, 0.5))
+    motion = env._motion
+    for theta in [0.0, 1.0, -2.0, 3.1, -3.1, math.pi]:
+        for a, (v, omega) in enumerate(env.commands):
+            pose = np.array([1.5, 1.5, theta])
+            env.reset(seed=0, options={"start": pose})
+            got = env.step(a)[4]["pose"]
+            expected = motion(a)(np.array([1.5, 1.5, _wrapped(theta)]), v, omega, env.dt)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+            assert -math.pi < got[2] <= math.pi
+
+
+def _wrapped(theta):
+    return theta if -math.pi < theta <= math.pi else theta - 2 * math.pi
+
+
 def test_render_rgb_array():
-    env = NavWorld(render_mode="rgb_array", start=(1.0, 2.0, 0.0), goal=(4.0, 4.5))
+    env = NavWorld("room", render_mode="rgb_array", start=(1.0, 2.0, 0.0), goal=(4.0, 4.5))
     env.reset(seed=0)
     env.step(2)
     frame = env.render()
@@ -258,11 +279,11 @@ def test_render_rgb_array():
     assert frame.shape[:2] == (100 * 4, 100 * 4)
     row, col = int((5.0 - env.pose[1]) / 0.05 * 4), int(env.pose[0] / 0.05 * 4)
     assert tuple(frame[row + 4, col]) == (30, 80, 200)            # robot disk (heading points +x)
-    assert NavWorld().render() is None
+    assert NavWorld("room").render() is None
 
 
 def test_pickle_round_trip():
-    env = NavWorld(lidar=Lidar.turtlebot3(noise_std=0.02))
+    env = NavWorld("room", lidar=Lidar.turtlebot3(noise_std=0.02))
     env.reset(seed=1)
     clone = pickle.loads(pickle.dumps(env))
     a, b = rollout(env, seed=2, n=50), rollout(clone, seed=2, n=50)
@@ -292,7 +313,7 @@ def test_stable_baselines3_check_env_and_dqn():
     sb3 = pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = NavWorld()
+    env = NavWorld("room")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         sb3_check_env(env, warn=True)
