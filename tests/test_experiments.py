@@ -305,3 +305,40 @@ def test_factories_pickle():
     factory = pickle.loads(pickle.dumps(functools.partial(make_agent, "sarsa", alpha=0.2)))
     agent = factory(gym.make("rlnav_edu/CliffWalking-v0"), 3)
     assert agent.alpha == 0.2 and agent.seed == 3
+
+
+# ================================================================ plots of the frames
+def test_moving_average_by_hand():
+    from rlnav_edu.plotting import moving_average
+
+    assert np.allclose(moving_average([1, 2, 3, 4, 5], 2), [1, 1.5, 2.5, 3.5, 4.5])
+    assert np.allclose(moving_average([4.0, 0.0, 2.0], 5), [4.0, 2.0, 2.0])
+    assert np.array_equal(moving_average([3.0, 1.0], 1), [3.0, 1.0])
+    with pytest.raises(ValueError, match="window"):
+        moving_average([1.0], 0)
+
+
+def test_learning_curves_mean_and_t_band_across_seeds():
+    from matplotlib.collections import PolyCollection
+
+    from rlnav_edu.plotting import moving_average, plot_learning_curves, plot_summary
+    from rlnav_edu.stats import student_t_ppf
+
+    frame, summary = compare(factories(), "rlnav_edu/CliffWalking-v0", 3, 12)
+    ax = plot_learning_curves(frame, window=4)
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert set(lines) == {"sarsa", "q-learning"}
+    table = frame[frame["algo"] == "sarsa"].pivot(index="episode", columns="seed", values="return")
+    smoothed = np.column_stack([moving_average(table[c].to_numpy(), 4) for c in table.columns])
+    assert np.allclose(lines["sarsa"].get_ydata(), smoothed.mean(axis=1))
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(bands) == 2
+    half = student_t_ppf(0.975, 2) * smoothed.std(axis=1, ddof=1) / np.sqrt(3)
+    top = bands[0].get_paths()[0].vertices[:, 1]
+    assert np.isclose(top.max(), (smoothed.mean(axis=1) + half).max())
+    single = plot_learning_curves(train(QLearning(48, 4, seed=0), gym.make("rlnav_edu/CliffWalking-v0"), 5),
+                                  label="q", window=2)
+    assert not [c for c in single.collections if isinstance(c, PolyCollection)]  # one seed: no band
+    assert len(plot_summary(summary).patches) == 2
+    with pytest.raises(ValueError, match="no column 'loss'"):
+        plot_learning_curves(frame, y="loss")
