@@ -40,6 +40,10 @@ AGENT_OPTIONS: list[tuple[str, type, str]] = [
                      "dimensions, else 4; 2 on nav-sectors)"),
     ("--hash-size", int, "linear-sarsa/linear-q: hash the tiles into this many weights (default: no "
                          "hashing up to 65536 features)"),
+    ("--hidden", str, "dqn/ddqn/d3qn: hidden layer widths, comma-separated (default 128,128); --alpha is "
+                      "Adam's step size (default 2.3e-3), --epsilon the final ε after 8000 steps (default "
+                      "0.04), --gamma defaults to 0.99"),
+    ("--replay", str, "dqn/ddqn/d3qn: replay memory, uniform (default), collision or prioritized"),
 ]
 
 DEMO_ALGOS = ("sarsa", "q-learning")
@@ -174,7 +178,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     agent = _checked(make_agent, args.algo, env, args.seed, **_agent_options(args))
     out = _out_dir(args.out, f"{_slug(args.world)}-{args.algo}-{args.seed}")
     started = time.perf_counter()
-    frame = train(agent, env, args.episodes, seed=args.seed, progress=None)
+    episodes = 500 if args.episodes is None and args.steps is None else args.episodes
+    frame = train(agent, env, episodes, steps=args.steps, seed=args.seed, progress=None)
     elapsed = time.perf_counter() - started
     greedy = evaluate(agent, env, 1, seed=args.seed)
     tail = frame.tail(min(100, len(frame)))
@@ -184,7 +189,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from rlnav_edu.plotting.curves import plot_learning_curves
 
     figure, ax = plt.subplots(figsize=(7, 4))
-    plot_learning_curves(frame, ax=ax, label=args.algo, window=_window(args.episodes),
+    plot_learning_curves(frame, ax=ax, label=args.algo, window=_window(len(frame)),
                          title=f"{args.algo} on {args.world} (seed {args.seed})")
     _write_csv(out / "episodes.csv", frame)
     agent.save(out / "agent.npz")
@@ -376,8 +381,12 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--world", required=True, help=world_help)
     train.add_argument("--algo", required=True,
                        help="algorithm: q-learning, sarsa, expected-sarsa, double-q, linear-sarsa, "
-                            "linear-q, ...")
-    train.add_argument("--episodes", type=_positive, default=500, help="training episodes (default 500)")
+                            "linear-q, dqn, ddqn, d3qn, ...")
+    train.add_argument("--episodes", type=_positive, default=None,
+                       help="training episodes (default 500, or as many as --steps allows)")
+    train.add_argument("--steps", type=_positive, default=None,
+                       help="budget of environment steps (stops at whichever of --episodes/--steps "
+                            "comes first; e.g. --world CartPole-v1 --algo ddqn --steps 50000)")
     train.add_argument("--seed", type=int, default=0, help="seed of the agent and the env (default 0)")
     train.add_argument("--out", default=None, metavar="DIR",
                        help="output folder (default runs/<world>-<algo>-<seed>/)")

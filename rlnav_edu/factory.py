@@ -21,11 +21,12 @@ from typing import Any
 import gymnasium as gym
 
 from rlnav_edu.agents import Agent, DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
+from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.agents.linear import LinearQLearning, LinearSarsa
 
-__all__ = ["BUILDERS", "LINEAR_DEFAULTS", "WORLDS", "agent_factory", "build_linear", "build_tabular",
-           "check_compatible", "discrete_sizes", "linear_features", "make_agent", "make_world",
-           "resolve_world"]
+__all__ = ["BUILDERS", "LINEAR_DEFAULTS", "WORLDS", "agent_factory", "build_dqn", "build_linear",
+           "build_tabular", "check_compatible", "discrete_sizes", "linear_features", "make_agent",
+           "make_world", "resolve_world"]
 
 #: CLI world name -> (gymnasium id, extra ``gymnasium.make`` keyword arguments).
 WORLDS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -187,6 +188,42 @@ def build_linear(cls: type[Agent], env: gym.Env, seed: int | None, *, alpha: flo
                epsilon=defaults["epsilon"] if epsilon is None else epsilon, seed=seed)
 
 
+def build_dqn(env: gym.Env, seed: int | None, *, double: bool = True, dueling: bool = False,
+              alpha: float | None = None, gamma: float | None = None, epsilon: float | None = None,
+              hidden: str | None = None, replay: str | None = None) -> Agent:
+    """A :class:`~rlnav_edu.agents.dqn.DQN` sized from a flat ``Box`` observation and ``Discrete`` actions.
+
+    CLI options: ``alpha`` is Adam's step size (default 2.3e-3), ``epsilon`` the final ε of
+    the linear schedule from 1 (default 0.04), ``hidden`` the layer widths as ``"128,128"``,
+    ``replay`` one of ``uniform``, ``collision``, ``prioritized``. Everything else keeps
+    the DQN defaults.
+    """
+    algo = ("d3qn" if dueling else "ddqn") if double else "dqn"
+    space, actions = env.observation_space, env.action_space
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise ValueError(f"algorithm {algo!r} needs a flat Box observation space (a vector); world "
+                         f"{_world_name(env)!r} has observation space {_one_line(space)}")
+    if not isinstance(actions, gym.spaces.Discrete) or int(actions.start) != 0:
+        raise ValueError(f"algorithm {algo!r} needs Discrete actions (starting at 0); world "
+                         f"{_world_name(env)!r} has action space {_one_line(actions)}")
+    options: dict[str, Any] = {"double": double, "dueling": dueling, "seed": seed}
+    if alpha is not None:
+        options["lr"] = alpha
+    if gamma is not None:
+        options["gamma"] = gamma
+    if epsilon is not None:
+        options["epsilon"] = (1.0, epsilon, 8_000)
+    if hidden is not None:
+        try:
+            options["hidden"] = tuple(int(width) for width in str(hidden).split(",") if width.strip())
+        except ValueError:
+            raise ValueError(f"--hidden must be comma-separated layer widths like 128,128; "
+                             f"got {hidden!r}") from None
+    if replay is not None:
+        options["replay"] = replay
+    return DQN(int(space.shape[0]), int(actions.n), **options)
+
+
 #: Algorithm name -> ``builder(env, seed, **options) -> Agent``.
 BUILDERS: dict[str, Callable[..., Agent]] = {
     QLearning.algo: functools.partial(build_tabular, QLearning),
@@ -195,6 +232,9 @@ BUILDERS: dict[str, Callable[..., Agent]] = {
     DoubleQLearning.algo: functools.partial(build_tabular, DoubleQLearning),
     LinearSarsa.algo: functools.partial(build_linear, LinearSarsa),
     LinearQLearning.algo: functools.partial(build_linear, LinearQLearning),
+    "dqn": functools.partial(build_dqn, double=False),
+    "ddqn": functools.partial(build_dqn, double=True),
+    "d3qn": functools.partial(build_dqn, double=True, dueling=True),
 }
 
 

@@ -298,3 +298,43 @@ def test_ddqn_with_default_hyperparameters_solves_cartpole():
         if solved == 2:
             break
     assert solved >= 2, f"greedy means after each 5k chunk, per seed: {record}"
+
+
+# ----------------------------------------------------------------------------- factory and CLI
+
+
+def test_factory_builds_the_three_variants_from_the_spaces():
+    from rlnav_edu.factory import BUILDERS, make_agent
+
+    env = gym.make("CartPole-v1")
+    variants = {"dqn": (False, False), "ddqn": (True, False), "d3qn": (True, True)}
+    for name, (double, dueling) in variants.items():
+        agent = make_agent(name, env, 3, alpha=1e-3, gamma=0.9, epsilon=0.05, hidden="16,8",
+                           replay="prioritized")
+        assert name in BUILDERS and agent.algo == name and (agent.double, agent.dueling) == (double, dueling)
+        sizes = (agent.obs_dim, agent.n_actions, agent.hidden, agent.lr, agent.gamma)
+        assert sizes == (4, 2, (16, 8), 1e-3, 0.9)
+        assert agent.epsilon == (1.0, 0.05, 8_000) and agent.replay_kind == "prioritized"
+    with pytest.raises(ValueError, match="needs a flat Box observation space"):
+        make_agent("ddqn", gym.make("CliffWalking-v1"), 0)
+    with pytest.raises(ValueError, match="does not apply"):
+        make_agent("ddqn", env, 0, tilings=4)
+    with pytest.raises(ValueError, match="--hidden must be"):
+        make_agent("ddqn", env, 0, hidden="wide")
+
+
+def test_cli_trains_for_a_step_budget_and_evaluates(tmp_path, monkeypatch, capsys):
+    from rlnav_edu.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["train", "--world", "CartPole-v1", "--algo", "d3qn", "--steps", "1500", "--hidden", "16",
+                 "--out", "run"]) == 0
+    out = capsys.readouterr().out
+    assert "trained d3qn on CartPole-v1" in out and "(1500 steps)" in out
+    frame = pd.read_csv(tmp_path / "run" / "episodes.csv")
+    assert frame["length"].sum() == 1500 and {"loss", "q_mean", "epsilon"} <= set(frame.columns)
+    agent = load_agent(tmp_path / "run" / "agent.npz")
+    assert agent.algo == "d3qn" and agent.steps == 1500
+    assert main(["eval", "--world", "CartPole-v1", "--agent", "run/agent.npz", "--episodes", "2"]) == 0
+    assert main(["train", "--world", "cliff", "--algo", "dqn", "--steps", "10"]) == 2
+    assert "needs a flat Box observation space" in capsys.readouterr().err
