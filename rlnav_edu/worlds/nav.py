@@ -201,6 +201,8 @@ class NavWorld(gym.Env):
         self.dt = _positive(dt, "dt", "s")
         self.radius = _positive(radius, "radius", "m")
         self.lidar = turtlebot3_lidar() if lidar is None else lidar
+        if not isinstance(self.lidar, Lidar):
+            raise TypeError(f"NavWorld: lidar must be a rlnav_edu.lidar.Lidar, got {type(lidar).__name__}")
         self.goal_tolerance = _positive(goal_tolerance, "goal_tolerance", "m")
         self.min_goal_distance = float(min_goal_distance)
         if not math.isfinite(self.min_goal_distance) or self.min_goal_distance < 0:
@@ -237,7 +239,6 @@ class NavWorld(gym.Env):
         origin = np.zeros(3)
         self._displacements = [tuple(float(c) for c in self._motion(a)(origin, v, w, self.dt))
                                for a, (v, w) in enumerate(self.commands)]
-        self._free_cells = None
         self.pose = np.zeros(3)
         self.goal_xy = np.zeros(2)
         self.ranges = np.full(n_beams, float(self.lidar.max_range))
