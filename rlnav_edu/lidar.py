@@ -43,6 +43,7 @@ __all__ = [
     "Lidar",
     "beam_angles",
     "beam_cells",
+    "boundary_segments",
     "cast_rays",
     "scan_reference",
 ]
@@ -394,6 +395,35 @@ def _boundary_segments(grid_map: OccupancyMap):
         array.setflags(write=False)
     grid_map._cache["lidar_edges"] = cached = (vertical, horizontal)
     return cached
+
+
+def boundary_segments(map: OccupancyMap):
+    """The map's free/occupied cell boundaries, merged into maximal segments, in the world frame.
+
+    What the fast path of :func:`cast_rays` intersects the beams with. A
+    segment *faces* a sensor at ``p`` when ``normal · (start − p) > 0``: the sensor is
+    on its free side, so beams can enter the occupied cell through it.
+
+    Returns
+    -------
+    endpoints : numpy.ndarray, shape (n, 2, 2)
+        ``[[x_start, y_start], [x_end, y_end]]`` of each segment [m].
+    normals : numpy.ndarray, shape (n, 2)
+        Unit normals pointing from the free into the occupied side.
+    """
+    vertical, horizontal = _boundary_segments(map)
+    x0, y0 = map.origin
+    h = map.resolution
+    n_v, n_h = vertical.shape[1], horizontal.shape[1]
+    endpoints = np.empty((n_v + n_h, 2, 2))
+    endpoints[:n_v, :, 0] = x0 + h * vertical[0][:, None]
+    endpoints[:n_v, :, 1] = y0 + h * vertical[1:3].T
+    endpoints[n_v:, :, 0] = x0 + h * horizontal[1:3].T
+    endpoints[n_v:, :, 1] = y0 + h * horizontal[0][:, None]
+    normals = np.zeros((n_v + n_h, 2))
+    normals[:n_v, 0] = vertical[3]
+    normals[n_v:, 1] = horizontal[3]
+    return endpoints, normals
 
 
 @dataclass(frozen=True)

@@ -21,3 +21,4 @@ from rlnav_edu.plotting.nav import (  # noqa: F401
     plot_trajectories,
     plot_trajectory,
 )
+from rlnav_edu.plotting.robot import plot_beam_cells, plot_boundary_segments  # noqa: F401
