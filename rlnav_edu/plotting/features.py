@@ -117,7 +117,7 @@ def plot_cost_to_go(x, y, cost, *, ax=None, labels: tuple[str, str] = ("position
     ax.plot_surface(grid_x, grid_y, cost, cmap=cmap, linewidth=0, antialiased=True)
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
-    ax.set_zlabel(r"$-\max_a \hat q(s, a)$")
+    ax.set_zlabel("cost-to-go")
     if title is not None:
         ax.set_title(title)
     return ax
