@@ -55,10 +55,13 @@ class CommandError(Exception):
 
 # ================================================================ helpers
 def _checked(call, *args, **kwargs):
-    """Run a validation step, turning ValueError / FileNotFoundError into CommandError."""
+    """Run a validation step, turning ValueError / FileNotFoundError (and gymnasium's own
+    errors, e.g. a missing optional dependency) into CommandError."""
+    import gymnasium as gym
+
     try:
         return call(*args, **kwargs)
-    except (ValueError, FileNotFoundError) as error:
+    except (ValueError, FileNotFoundError, gym.error.Error) as error:
         raise CommandError(" ".join(str(error).split())) from None
 
 

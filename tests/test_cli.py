@@ -147,6 +147,8 @@ def saved_agent(tmp_path_factory):
 ERRORS = [
     (["train", "--world", "atlantis", "--algo", "sarsa"], "unknown world 'atlantis'"),
     (["train", "--world", "cliff", "--algo", "alphazero"], "unknown algorithm 'alphazero'"),
+    (["train", "--world", "cliff", "--algo", "sarsa", "--alpha", "2"], "alpha must be in (0, 1], got 2.0"),
+    (["train", "--world", "rlnav_edu/Grid-v0", "--algo", "sarsa"], "GridWorld needs map="),
     (["train", "--world", "CartPole-v1", "--algo", "q-learning"], "needs Discrete observations"),
     (["compare", "--world", "cliff", "--algos", "sarsa,nope"], "unknown algorithm 'nope'"),
     (["compare", "--world", "MountainCar-v0", "--algos", "sarsa"], "world 'MountainCar-v0' has observation"),

@@ -240,7 +240,8 @@ def test_constructor_defaults_and_public_tables():
     assert all(ALGORITHMS[cls.algo] is cls for cls in AGENTS)
 
 
-@pytest.mark.parametrize("bad", [{"n_states": 0}, {"n_actions": 2.5}, {"gamma": 1.5}, {"alpha": "big"}])
+@pytest.mark.parametrize("bad", [{"n_states": 0}, {"n_actions": 2.5}, {"gamma": 1.5}, {"alpha": "big"},
+                                 {"alpha": 2.0}, {"alpha": 0.0}, {"epsilon": -0.1}])
 def test_constructor_errors(bad):
     kwargs = {"n_states": 3, "n_actions": 2, **bad}
     with pytest.raises((ValueError, TypeError)) as info:

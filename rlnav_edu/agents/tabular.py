@@ -285,6 +285,10 @@ class TabularAgent(Agent):
         self.epsilon = epsilon
         self._alpha_schedule = as_schedule(alpha, "alpha")
         self._epsilon_schedule = as_schedule(epsilon, "epsilon")
+        if not isinstance(alpha, Schedule) and not 0.0 < alpha <= 1.0:
+            raise ValueError(f"alpha must be in (0, 1], got {alpha}")
+        if not isinstance(epsilon, Schedule) and not 0.0 <= epsilon <= 1.0:
+            raise ValueError(f"epsilon must be in [0, 1], got {epsilon}")
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         self.gamma = float(gamma)
