@@ -26,6 +26,9 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # Seed S2's docking task (rlnav_edu.worlds.docking): 3 m arena, tag on the top wall, a box on
     # the approach in half of the episodes. 200 = DockingWorld's own max_steps.
     "rlnav_edu/Docking-v0": ("rlnav_edu.worlds.docking:DockingWorld", 200, {}),
+    # Seed S4's world (rlnav_edu.worlds.rooms): a TurtleBot3-style walled 4 m x 4 m room with four
+    # symmetric boxes (obstacles="none" | "boxes" | "random"), progress reward, held-out pairs.
+    "rlnav_edu/SquareRoom-v0": ("rlnav_edu.worlds.rooms:SquareRoom", 500, {"obstacles": "boxes"}),
     # Nav-v0 seen through the S4 observation wrappers (rlnav_edu.worlds.wrappers): a Discrete
     # quantised state for tabular agents, a small Box (sector minima, distance, sin/cos bearing)
     # for tile coding. Both take the wrapper's keywords and every NavWorld option.
