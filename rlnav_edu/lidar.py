@@ -126,6 +126,10 @@ class Lidar:
         angles.setflags(write=False)
         object.__setattr__(self, "angles", angles)
 
+    def __reduce__(self):
+        # Rebuild through __init__, so the unpickled angles are read-only again.
+        return (type(self), (self.n_beams, self.fov, self.min_range, self.max_range, self.noise_std))
+
     # ------------------------------------------------------------- presets
     @classmethod
     def s1(cls, n_beams: int = 360, noise_std: float = 0.01) -> Lidar:
@@ -480,9 +484,14 @@ def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
     index_x, index_y = np.meshgrid(np.arange(n_x), np.arange(n_y))
     box_lo_x, box_lo_y = (index_x.ravel() * size, index_y.ravel() * size)
     box_hi_x, box_hi_y = box_lo_x + size, box_lo_y + size
-    near_v = _segment_gap(vertical, True, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
-    near_h = _segment_gap(horizontal, False, box_lo_x, box_hi_x, box_lo_y, box_hi_y) <= reach
-    near = [_near_segments(vertical[:, near_v[b]], horizontal[:, near_h[b]]) for b in range(n_x * n_y)]
+    near = []
+    for start in range(0, n_x * n_y, n_x):                 # one row of buckets at a time (memory)
+        rows = slice(start, start + n_x)
+        near_v = _segment_gap(vertical, True, box_lo_x[rows], box_hi_x[rows], box_lo_y[rows],
+                              box_hi_y[rows]) <= reach
+        near_h = _segment_gap(horizontal, False, box_lo_x[rows], box_hi_x[rows], box_lo_y[rows],
+                              box_hi_y[rows]) <= reach
+        near += [_near_segments(vertical[:, v], horizontal[:, h]) for v, h in zip(near_v, near_h)]
     grid_map._cache[key] = cached = _Buckets(size=size, n_x=n_x, near=near)
     return cached
 
@@ -510,10 +519,28 @@ def _first_crossing(near: _NearSegments, u, w, dx, dy):
     numer = near.bounds - np.array((u, w))[near.origin_index]
     facing = near.side * numer[0] > 0
     numer = numer[:, facing]
-    n_v = np.count_nonzero(facing[:near.n_vertical])
-    quotients = np.empty((3, dx.shape[0], numer.shape[1]))          # t, t_lo, t_hi per beam and segment
-    np.divide(numer[:, None, :n_v], np.array((dx, dy, dy))[:, :, None], out=quotients[:, :, :n_v])
-    np.divide(numer[:, None, n_v:], np.array((dy, dx, dx))[:, :, None], out=quotients[:, :, n_v:])
+    n_v = int(np.count_nonzero(facing[:near.n_vertical]))
+    directions = np.array((dx, dy, dy, dx, dx))[:, :, None]       # (dx, dy, dy) vertical, (dy, dx, dx)
+    n_beams, n_facing = dx.shape[0], numer.shape[1]
+    chunk = max(1, _PAIRS_PER_CHUNK // max(n_beams, 1))
+    if n_facing <= chunk:
+        return _crossing_block(numer, n_v, directions)
+    best = np.full(n_beams, math.inf)
+    for start in range(0, n_facing, chunk):                         # bounded memory on huge maps
+        stop = min(start + chunk, n_facing)
+        block_v = min(max(n_v - start, 0), stop - start)
+        np.minimum(best, _crossing_block(numer[:, start:stop], block_v, directions), out=best)
+    return best
+
+
+_PAIRS_PER_CHUNK = 1 << 17        # beams x segments per block (3 float64 arrays of 1 MiB each)
+
+
+def _crossing_block(numer, n_v, directions):
+    """:func:`_first_crossing` for one block of facing segments (the first ``n_v`` vertical)."""
+    quotients = np.empty((3, directions.shape[1], numer.shape[1]))   # t, t_lo, t_hi per beam and segment
+    np.divide(numer[:, None, :n_v], directions[:3], out=quotients[:, :, :n_v])
+    np.divide(numer[:, None, n_v:], directions[2:], out=quotients[:, :, n_v:])
     t, t_lo, t_hi = quotients
     np.subtract(t_lo, t, out=t_lo)                                   # in place: these arrays are big
     np.subtract(t_hi, t, out=t_hi)

@@ -318,3 +318,24 @@ def test_beam_cells_walk_the_traversal():
             assert grid.is_occupied_cell(rows[-1], cols[-1])          # the walk ends in the hit cell
             assert not np.any(grid.is_occupied_cell(rows[1:-1], cols[1:-1]))
             assert distances[-1] == cast_rays(grid, pose, [0.0], 50.0)[0]
+
+
+def test_segment_chunks_give_the_same_ranges(monkeypatch):
+    import rlnav_edu.lidar as lidar_module
+
+    rng = np.random.default_rng(8)
+    grid = OccupancyMap(rng.random((60, 60)) < 0.2, resolution=0.1)
+    angles = beam_angles(90, 2 * math.pi)
+    poses = [random_pose(rng, grid) for _ in range(5)]
+    whole = [cast_rays(grid, pose, angles, 20.0) for pose in poses]
+    monkeypatch.setattr(lidar_module, "_PAIRS_PER_CHUNK", 500)     # ~5 segments per block
+    for pose, expected in zip(poses, whole):
+        np.testing.assert_array_equal(cast_rays(grid, pose, angles, 20.0), expected)
+        np.testing.assert_array_equal(scan_reference(grid, pose, angles, 20.0), expected)
+
+
+def test_lidar_pickles_with_read_only_angles():
+    import pickle
+
+    lidar = pickle.loads(pickle.dumps(Lidar.s1(n_beams=100)))
+    assert lidar == Lidar.s1(n_beams=100) and not lidar.angles.flags.writeable
