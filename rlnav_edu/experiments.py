@@ -54,7 +54,7 @@ EVAL_MAX_STEPS = 1000
 COLUMNS = ["episode", "return", "length", "success", "collision", "seed"]
 
 
-def _progress(total: int, description: str, enabled: bool | None):
+def _progress(total: int | None, description: str, enabled: bool | None):
     """A tqdm bar, or None. ``enabled=None``: on only when stderr is a terminal."""
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -126,7 +126,7 @@ def train(agent, env: gym.Env, episodes: int | None = None, *, steps: int | None
     stats = getattr(agent, "episode_stats", None)
     rows: dict[str, list] = {"return": [], "length": [], "success": [], "collision": []}
     extra: list[dict[str, Any]] = []
-    bar = _progress(int(episodes) if episodes is not None else 0, "train", progress)
+    bar = _progress(int(episodes) if episodes is not None else None, "train", progress)
     env_step, agent_step = env.step, agent.step
     total_steps = 0
     episode = 0
@@ -363,9 +363,11 @@ def compare(agents: Mapping[str, Callable], env_id: str, seeds: int | Iterable[i
                 results[futures[future]] = future.result()
                 if bar is not None:
                     bar.update(1)
-    except KeyboardInterrupt:
-        for future in futures:
+    except BaseException as error:
+        for future in futures:  # stop what has not started; a failed or interrupted run ends the comparison
             future.cancel()
+        if not isinstance(error, KeyboardInterrupt):
+            raise
         finished = [results[index] for index in sorted(results)]
         frame = pd.concat(finished, ignore_index=True) if finished else pd.DataFrame(
             columns=["algo", "world", *COLUMNS])

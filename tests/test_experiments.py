@@ -287,6 +287,18 @@ def test_interrupt_keeps_finished_runs():
     assert sorted(info.value.frame["seed"].unique()) == [0, 1]
 
 
+def _failing_factory(env, seed):
+    raise ValueError(f"no agent for seed {seed}")
+
+
+def test_a_failing_run_propagates_from_any_executor():
+    with pytest.raises(ValueError, match="no agent for seed 0"):
+        compare({"bad": _failing_factory}, "rlnav_edu/CliffWalking-v0", 2, 3)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, \
+            pytest.raises(ValueError, match="no agent for seed"):
+        compare({"bad": _failing_factory}, "rlnav_edu/CliffWalking-v0", 3, 3, executor=pool)
+
+
 @pytest.mark.slow
 def test_compare_on_a_dask_local_cluster():
     distributed = pytest.importorskip("distributed")
