@@ -260,6 +260,11 @@ def test_sarsa_updates_toward_the_action_it_then_takes():
     agent.end(3.0, 2, terminated=True)
     assert agent.trace[-1] == Transition(1, 1, 3.0, 2, None, 1.0, 3.0)
     assert agent.episodes == 1
+    # a truncation bootstraps from an action drawn in s_next (never executed); the trace shows it
+    agent.start(0)
+    agent.end(0.0, 1, terminated=False)
+    record = agent.trace[-1]
+    assert record.a_next == 1 and record.target == pytest.approx(0.0 + 1.0 * 2.0)
 
 
 @pytest.mark.parametrize("cls", AGENTS)

@@ -224,8 +224,9 @@ def double_q_update(Q1: np.ndarray, Q2: np.ndarray, s: int, a: int, r: float, s_
 class Transition(NamedTuple):
     """One learning step, recorded when an agent is built with ``trace=True``.
 
-    ``a_next`` is None at the end of an episode; ``target`` is the TD target
-    (so ``td_error = target - Q_old(s, a)``).
+    ``a_next`` is the next action (None at the end of an episode, except for SARSA
+    after a truncation, where it is the action drawn to bootstrap from); ``target``
+    is the TD target (so ``td_error = target - Q_old(s, a)``).
     """
 
     s: int
@@ -439,7 +440,7 @@ class Sarsa(TabularAgent):
         a_next = None if terminated else epsilon_greedy(Q[s_next], self.current_epsilon, self.rng)
         td_error = sarsa_update(Q, s, a, r, s_next, a_next, terminated, self.current_alpha, self.gamma)
         if self.trace is not None:
-            self._record(s, a, r, s_next, a_next if acting else None, td_error, q_old)
+            self._record(s, a, r, s_next, a_next, td_error, q_old)
         return a_next if acting else None
 
 
@@ -470,7 +471,7 @@ class DoubleQLearning(TabularAgent):
     Two tables ``Q1`` and ``Q2``; each update picks one by a coin flip and moves it
     toward the other's value of its own greedy action (:func:`double_q_update`).
     The behaviour policy is ε-greedy on ``Q1 + Q2``; :attr:`Q` is the estimate
-    ``(Q1 + Q2) / 2`` (read-only view of the two tables). The agent's generator
+    ``(Q1 + Q2) / 2``, computed afresh on each access (change ``Q1``/``Q2``, not it). The agent's generator
     draws the exploration, the coin flips and the target's tie-breaking.
     """
 
