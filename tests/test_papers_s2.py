@@ -1,0 +1,105 @@
+"""Seed system S2 (DQN docking, hidden-width sweep): the quick reproduction end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rlnav_edu.agents.dqn import DQN
+from rlnav_edu.papers import SUMMARY_COLUMNS, SYSTEMS, get_system
+from rlnav_edu.papers.s2_docking import PAPER, QUICK, WIDTHS, evaluate_policy, run, train_run, with_budget
+from rlnav_edu.worlds.docking import DockingWorld, docking_trials
+
+METRICS = ["success_500", "success_best", "collision", "success_with_obstacle", "train_s"]
+FILES = {"results.csv", "summary.csv", "summary.json", "check_curves.png", "width_sweep.png"}
+
+
+def _has_reproduce() -> bool:
+    from rlnav_edu import cli
+
+    parser = getattr(cli, "build_parser", None) or getattr(cli, "make_parser", None)
+    if parser is None:
+        return "reproduce" in open(cli.__file__).read()
+    return "reproduce" in parser().format_help()
+
+
+def _check_summary(summary: pd.DataFrame) -> None:
+    assert list(summary.columns) == SUMMARY_COLUMNS
+    assert set(summary["setting"]) == {f"width-{w}" for w in WIDTHS}
+    assert set(summary["metric"]) == set(METRICS)
+    assert len(summary) == len(WIDTHS) * len(METRICS)
+    for width in WIDTHS:
+        rows = summary[summary["setting"] == f"width-{width}"].set_index("metric")
+        assert rows.loc["success_500", "paper"] == PAPER[width]
+        assert rows.loc["success_best", "paper"] == PAPER[width]
+        assert math.isnan(rows.loc["collision", "paper"])
+        for metric in ("success_500", "success_best", "collision", "success_with_obstacle"):
+            assert 0.0 <= rows.loc[metric, "ours"] <= 1.0
+        assert rows.loc["train_s", "ours"] > 0
+        assert (rows["n_seeds"] == 2).all()
+        assert np.isfinite(rows[["ci_low", "ci_high"]].to_numpy()).all()
+        assert (rows["ci_low"] <= rows["ours"] + 1e-12).all()
+        assert (rows["ours"] <= rows["ci_high"] + 1e-12).all()
+
+
+def test_registered():
+    assert SYSTEMS["s2"] == "s2_docking"
+    assert get_system("s2").run is run
+
+
+@pytest.mark.slow
+def test_reproduce_s2_quick_end_to_end(tmp_path):
+    out = tmp_path / "s2"
+    if _has_reproduce():
+        command = [sys.executable, "-m", "rlnav_edu", "reproduce", "s2", "--quick", "--out", str(out)]
+        done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr
+        summary = pd.read_csv(out / "summary.csv")
+    else:  # until the CLI's reproduce subcommand lands: the same through the API
+        report = run(quick=True)
+        report.write(out)
+        summary = report.summary
+        results = report.results
+        assert set(results["policy"]) == {"after-500", "best"}
+        assert len(results) == len(WIDTHS) * QUICK.seeds * 2 * QUICK.eval_trials
+        assert {"system", "setting", "algo", "seed"} <= set(results.columns)
+        assert (results["algo"] == "ddqn").all()
+    assert FILES <= {p.name for p in out.iterdir()}
+    _check_summary(summary)
+    records = json.loads((out / "summary.json").read_text())
+    assert [r["metric"] for r in records] == list(summary["metric"])
+
+
+def test_train_run_is_reproducible_and_keeps_the_best_check():
+    config = with_budget(QUICK, episodes=12, paper_episodes=8, check_every=4, check_trials=4, eval_trials=4,
+                         agent={**QUICK.agent, "learning_starts": 200})
+    a, b = train_run(32, 3, config), train_run(32, 3, config)
+    pd.testing.assert_frame_equal(a["results"], b["results"])
+    assert a["checks"] == b["checks"]
+    episodes = [e for e, _ in a["checks"]]
+    assert episodes == [4, 8, 12]
+    assert a["best_check"] == max(s for _, s in a["checks"])
+    assert a["best_episode"] == next(e for e, s in a["checks"] if s == a["best_check"])
+    assert set(a["results"]["policy_episode"]) <= {8, a["best_episode"]}
+
+
+def test_evaluate_policy_scores_fixed_trials():
+    trials = docking_trials(4, seed=1)
+    agent = DQN(DockingWorld().observation_space.shape[0], 6, hidden=(8, 8), seed=0)
+    frame = evaluate_policy(agent, trials)
+    assert list(frame["box"]) == [True, False, True, False]
+    assert frame["success"].dtype == bool and (frame["length"] >= 1).all()
+    pd.testing.assert_frame_equal(frame, evaluate_policy(agent, trials))
+
+
+def test_bad_seeds():
+    with pytest.raises(ValueError, match="seeds"):
+        run(quick=True, seeds=0)
+    with pytest.raises(ValueError, match="seeds"):
+        run(quick=True, seeds=[1, 1])
