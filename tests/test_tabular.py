@@ -264,7 +264,7 @@ def test_sarsa_updates_toward_the_action_it_then_takes():
     agent.start(0)
     agent.end(0.0, 1, terminated=False)
     record = agent.trace[-1]
-    assert record.a_next == 1 and record.target == pytest.approx(0.0 + 1.0 * 2.0)
+    assert record.a_next == 1 and record.target == pytest.approx(0.0 + 1.0 * 3.0)  # Q[1] = [0, 3] now
 
 
 @pytest.mark.parametrize("cls", AGENTS)
