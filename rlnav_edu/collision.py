@@ -24,9 +24,10 @@ clearance bounds, connected components) is cached in ``map._cache``.
 
 * :func:`distance_to_obstacles` -- the exact distance above (capped), vectorised.
 * :func:`disk_collides` -- the disk-versus-cells test.
-* :func:`sweep_arc` -- a swept test along one motion command: sub-steps no longer
-  than ``min(r, resolution) / 2`` checked with the exact test, the first contact
-  then located by refinement; returns the last collision-free pose on the path.
+* :func:`sweep_arc` -- a swept test along one motion command, exact up to a
+  tolerance: samples no further apart than ``min(r, resolution) / 2``, intervals
+  between them certified free by the Lipschitz bound of ``d`` or halved, the first
+  contact bracketed the same way; returns the last collision-free pose on the path.
 * :func:`inflate` -- configuration-space obstacles (cells whose centre collides).
 * :func:`free_components` / :func:`reachable` -- connected free space for the disk.
 """
@@ -51,6 +52,7 @@ __all__ = [
     "inflate",
     "max_substep",
     "reachable",
+    "shortcut_reach",
     "sweep_arc",
 ]
 
@@ -206,24 +208,25 @@ def cell_clearance_bounds(grid_map: OccupancyMap, cap: float) -> tuple[np.ndarra
 
 
 class _DiskChecker:
-    """Scalar exact disk test for one map and radius (cached): the swept test's inner loop.
+    """Scalar clearance queries for one map, exact below ``reach`` [m] (cached): the swept test's loop.
 
     Cells are classified once with :func:`cell_clearance_bounds`: occupied (or
-    outside) cells collide, cells whose clearance bound is at least ``radius`` are
-    free, and for the rest (the cells near obstacles) the occupied cells that can
-    touch a disk centred in them -- only those bordering free space, since the
-    nearest occupied point of a free point lies on that border -- are kept as
-    rectangles ``(x_lo, x_hi, y_lo, y_hi)``. A query is then a few multiplications
-    in plain Python, much cheaper than numpy calls on a handful of points.
+    outside) cells have clearance 0; cells whose clearance bound is at least
+    ``reach`` answer with that bound; for the rest (the cells near obstacles) the
+    occupied cells within ``w = ceil(reach / resolution)`` cells that border free
+    space -- the nearest occupied point of a free point lies on that border -- are
+    kept as rectangles ``(x_lo, x_hi, y_lo, y_hi)``, and the clearance is the exact
+    minimum over them (capped at ``w * resolution``, which rectangles further away
+    cannot beat). A query is then a few multiplications in plain Python, much
+    cheaper than numpy calls on a handful of points.
     """
 
-    def __init__(self, grid_map: OccupancyMap, radius: float) -> None:
+    def __init__(self, grid_map: OccupancyMap, reach: float) -> None:
         res = grid_map.resolution
-        self.radius = radius
-        self.squared_radius = radius * radius
+        self.reach = reach
         self.res = res
         self.x0, self.y0 = grid_map.origin
-        bounds, pad = cell_clearance_bounds(grid_map, radius)
+        bounds, pad = cell_clearance_bounds(grid_map, reach)
         self.pad = pad
         self.bounds = bounds
         occupied = _padded_occupied(grid_map, pad + 1)
@@ -231,43 +234,54 @@ class _DiskChecker:
         self.occupied = interior
         border = interior & ~(occupied[:-2, 1:-1] & occupied[2:, 1:-1]
                               & occupied[1:-1, :-2] & occupied[1:-1, 2:])
-        w = math.ceil(radius / res - 1e-12)
+        w = math.ceil(reach / res - 1e-12)
+        self.cap = w * res
         n_j, n_i = bounds.shape
-        self.near: dict[tuple[int, int], tuple[tuple[float, float, float, float], ...]] = {}
-        for j, i in zip(*np.nonzero((bounds < radius) & ~interior)):
-            rects = []
-            for jj in range(max(j - w, 0), min(j + w + 1, n_j)):
-                for ii in range(max(i - w, 0), min(i + w + 1, n_i)):
-                    if border[jj, ii]:
-                        x_lo = self.x0 + (ii - pad) * res
-                        y_lo = self.y0 + (jj - pad) * res
-                        rects.append((x_lo, x_lo + res, y_lo, y_lo + res))
-            self.near[int(j), int(i)] = tuple(rects)
+        near_j, near_i = np.nonzero((bounds < reach) & ~interior)
+        rects: list[list[tuple[float, float, float, float]]] = [[] for _ in near_j]
+        for dj in range(-w, w + 1):
+            for di in range(-w, w + 1):
+                jj, ii = near_j + dj, near_i + di
+                inside = (jj >= 0) & (jj < n_j) & (ii >= 0) & (ii < n_i)
+                hit = np.zeros(near_j.shape, bool)
+                hit[inside] = border[jj[inside], ii[inside]]
+                for k in np.flatnonzero(hit):
+                    x_lo = self.x0 + (int(ii[k]) - pad) * res
+                    y_lo = self.y0 + (int(jj[k]) - pad) * res
+                    rects[k].append((x_lo, x_lo + res, y_lo, y_lo + res))
+        self.near = {(int(j), int(i)): tuple(r) for j, i, r in zip(near_j, near_i, rects)}
 
-    def collides(self, x: float, y: float) -> bool:
-        """Exact test of one disk centre ``(x, y)`` [m] (same answer as :func:`disk_collides`)."""
+    def clearance(self, x: float, y: float) -> float:
+        """``d(x, y)`` [m] where it is below ``reach``; otherwise a lower bound of it >= ``reach``."""
         i = math.floor((x - self.x0) / self.res) + self.pad
         j = math.floor((y - self.y0) / self.res) + self.pad
         bounds = self.bounds
         if not (0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1]):
-            return True
-        if bounds[j, i] >= self.radius:
-            return False
+            return 0.0
+        bound = float(bounds[j, i])
+        if bound >= self.reach:
+            return bound
         if self.occupied[j, i]:
-            return True
+            return 0.0
+        best = self.cap * self.cap
         for x_lo, x_hi, y_lo, y_hi in self.near[j, i]:
             dx = x_lo - x if x < x_lo else (x - x_hi if x > x_hi else 0.0)
             dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
-            if dx * dx + dy * dy < self.squared_radius:
-                return True
-        return False
+            squared = dx * dx + dy * dy
+            if squared < best:
+                best = squared
+        return math.sqrt(best)
+
+    def collides(self, x: float, y: float, radius: float) -> bool:
+        """Exact disk test (``radius <= reach``), the same answer as :func:`disk_collides`."""
+        return self.clearance(x, y) < radius
 
 
-def _checker(grid_map: OccupancyMap, radius: float) -> _DiskChecker:
-    key = f"collision_checker:{radius!r}"
+def _checker(grid_map: OccupancyMap, reach: float) -> _DiskChecker:
+    key = f"collision_checker:{reach!r}"
     checker = grid_map._cache.get(key)
     if checker is None:
-        checker = grid_map._cache[key] = _DiskChecker(grid_map, radius)
+        checker = grid_map._cache[key] = _DiskChecker(grid_map, reach)
     return checker
 
 
@@ -288,6 +302,15 @@ def clearance_lower_bound(grid_map: OccupancyMap, x: float, y: float, cap: float
     return 0.0
 
 
+def shortcut_reach(grid_map: OccupancyMap) -> float:
+    """Longest path [m] the clearance-bound shortcut of :func:`sweep_arc` is tried for: 8 cells.
+
+    The bound grid costs ``(2w + 1)^2`` array shifts for a reach of ``w`` cells, so
+    longer paths skip the shortcut (they are rarely certified by one bound anyway).
+    """
+    return 8.0 * grid_map.resolution
+
+
 def max_substep(radius: float, resolution: float) -> float:
     """Longest sub-step [m] of the swept test: ``min(radius, resolution) / 2``.
 
@@ -302,21 +325,28 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
               tolerance: float = 1e-4) -> tuple[np.ndarray, bool, float]:
     """Swept collision test of one motion command (v, ω) held for ``dt``.
 
-    The path ``p(τ) = motion(pose, v, ω, τ)``, ``0 <= τ <= dt``, is sampled at
-    sub-steps no longer than :func:`max_substep` and every sample gets the exact
-    disk test; at the first colliding sample the contact is bracketed and refined
-    until the bracket is shorter than ``tolerance`` [m] of path. The returned
-    pose is the last collision-free sample, which lies on the path.
+    The centre follows ``p(τ) = motion(pose, v, ω, τ)``, ``0 <= τ <= dt``, at the
+    constant speed ``L / dt`` (``L`` the path length). The clearance ``d`` (module
+    docstring) is 1-Lipschitz, so between two points of the path a path length
+    ``ℓ`` apart the disk stays clear if
 
-    Sampling can miss only a graze shallower than the sagitta of a sub-step,
-    :math:`s^2 / (8 \\min(r, \\rho))` (``ρ`` the path's radius of curvature) --
-    at most ``r / 32`` for a straight path -- and never a wall: a one-cell wall is
-    a band ``resolution + 2 r`` wide for the centre, wider than a sub-step.
+    .. math:: \\frac{d(p_a) + d(p_b) - \\ell}{2} \\ge r .
 
-    A shortcut makes most calls cheap: if a lower bound of the start cell's
-    clearance (:func:`cell_clearance_bounds`) is at least ``radius + path_length``,
-    no point of the path (which stays within ``path_length`` of the start) can
-    collide, and only the end pose is computed.
+    The path is sampled at sub-steps no longer than :func:`max_substep` (one
+    vectorised call of ``motion``); every interval between samples is either
+    certified by this bound or halved until it is, until a sample collides
+    (``d < r``), or until it is shorter than ``tolerance``. The first contact is
+    then bracketed the same way until the bracket is shorter than ``tolerance``
+    [m] of path. So the test is exact up to ``tolerance``: a reported free path
+    overlaps nothing by more than ``tolerance / 2``, and the returned pose, on the
+    path and collision-free, is within ``tolerance`` of the first contact. A wall
+    one cell thick (a band ``resolution + 2 r`` wide for the centre) is never
+    tunnelled, at any speed.
+
+    A shortcut makes most calls one lookup: for paths up to :func:`shortcut_reach`,
+    if a lower bound of the start cell's clearance (:func:`clearance_lower_bound`)
+    is at least ``radius + L``, nothing on the path can collide and only the end
+    pose is computed.
 
     Parameters
     ----------
@@ -331,18 +361,18 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
     radius : float
         Footprint disk radius [m].
     motion : callable, optional
-        ``motion(pose, v, omega, tau) -> poses`` broadcasting over an array
-        ``tau`` of shape (k,) to poses of shape (k, 3). Defaults to
+        ``motion(pose, v, omega, tau) -> poses``: ``tau`` a float gives a pose of
+        shape (3,), an array of shape (k,) poses of shape (k, 3). Defaults to
         :func:`rlnav_edu.kinematics.diff_drive_exact`.
     path_length : float, optional
         Length [m] (or an upper bound) of the centre's path; defaults to ``|v| dt``.
     tolerance : float
-        Path length [m] to which the first contact is located.
+        Path length [m] to which grazes are resolved and the first contact located.
 
     Returns
     -------
     stop_pose : ndarray, shape (3,)
-        The end pose if no collision, else the last collision-free pose.
+        The end pose if no collision, else the last collision-free pose found.
     collided : bool
     stop_time : float
         ``τ`` [s] of ``stop_pose`` along the command.
@@ -351,38 +381,67 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
         from rlnav_edu.kinematics import diff_drive_exact as motion
     pose = np.asarray(pose, dtype=float)
     length = abs(v) * dt if path_length is None else float(path_length)
-    res = grid_map.resolution
     x, y = float(pose[0]), float(pose[1])
-    if clearance_lower_bound(grid_map, x, y, radius + length) >= radius + length:
+    if (length <= shortcut_reach(grid_map)
+            and clearance_lower_bound(grid_map, x, y, radius + length) >= radius + length):
         return np.asarray(motion(pose, v, omega, dt), dtype=float), False, float(dt)
-    checker = _checker(grid_map, radius)
-    if checker.collides(x, y):
+    step = max_substep(radius, grid_map.resolution)
+    checker = _checker(grid_map, radius + step)
+    start_clearance = checker.clearance(x, y)
+    if start_clearance < radius:
         return pose.copy(), True, 0.0
-    n = max(1, math.ceil(length / max_substep(radius, res)))
-    times = np.linspace(0.0, dt, n + 1)[1:]
-    poses = np.asarray(motion(pose, v, omega, times), dtype=float).reshape(-1, 3)
-    k = _first_collision(checker, poses)
-    if k is None:
-        return poses[-1].copy(), False, float(dt)
-    free_time, free_pose = (0.0, pose.copy()) if k == 0 else (float(times[k - 1]), poses[k - 1])
-    hit_time = float(times[k])
+    n = max(1, math.ceil(length / step))
+    times = np.linspace(0.0, dt, n + 1).tolist()
+    poses = np.asarray(motion(pose, v, omega, np.asarray(times[1:])), dtype=float).reshape(-1, 3)
+    clearances = [start_clearance] + [checker.clearance(px, py) for px, py, _ in poses.tolist()]
     speed = length / dt if dt > 0 else 0.0
+
+    def clearance_at(tau: float) -> float:
+        px, py, _ = np.asarray(motion(pose, v, omega, tau), dtype=float).reshape(3).tolist()
+        return checker.clearance(px, py)
+
+    bracket = None
+    for k in range(n):
+        bracket = _first_contact(clearance_at, radius, speed, tolerance,
+                                 times[k], clearances[k], times[k + 1], clearances[k + 1])
+        if bracket is not None:
+            break
+    if bracket is None:
+        return poses[-1].copy(), False, float(dt)
+    free_time, free_clearance, hit_time = bracket
     while (hit_time - free_time) * speed > tolerance:
-        inner = np.linspace(free_time, hit_time, 9)[1:-1]
-        candidates = np.asarray(motion(pose, v, omega, inner), dtype=float).reshape(-1, 3)
-        first = _first_collision(checker, candidates)
-        first = inner.size if first is None else first
-        if first > 0:
-            free_time, free_pose = float(inner[first - 1]), candidates[first - 1]
-        if first < inner.size:
-            hit_time = float(inner[first])
-    return np.array(free_pose, dtype=float), True, free_time
+        mid_time = 0.5 * (free_time + hit_time)
+        mid_clearance = clearance_at(mid_time)
+        inner = _first_contact(clearance_at, radius, speed, tolerance,
+                               free_time, free_clearance, mid_time, mid_clearance)
+        if inner is None:
+            free_time, free_clearance = mid_time, mid_clearance
+        else:
+            free_time, free_clearance, hit_time = inner
+    return np.asarray(motion(pose, v, omega, free_time), dtype=float).reshape(3).copy(), True, free_time
 
 
-def _first_collision(checker: _DiskChecker, poses: np.ndarray) -> int | None:
-    for k, (x, y, _) in enumerate(poses.tolist()):
-        if checker.collides(x, y):
-            return k
+def _first_contact(clearance_at, radius: float, speed: float, tolerance: float,
+                   t_a: float, d_a: float, t_b: float, d_b: float):
+    """The first sub-interval of ``(t_a, t_b]`` whose end collides, or None if none does.
+
+    ``d_a = d(p(t_a)) >= radius`` is known. Intervals are certified free by the
+    Lipschitz bound ``d_a + d_b - ℓ >= 2 r`` or accepted once shorter than
+    ``tolerance``; the others are halved, earlier half first. Returns
+    ``(t_free, d_free, t_hit)`` with ``d(p(t_hit)) < radius``.
+    """
+    stack = [(t_a, d_a, t_b, d_b)]
+    while stack:
+        t_a, d_a, t_b, d_b = stack.pop()
+        if d_b < radius:
+            return t_a, d_a, t_b
+        path = (t_b - t_a) * speed
+        if d_a + d_b - path >= 2.0 * radius or path <= tolerance:
+            continue
+        t_m = 0.5 * (t_a + t_b)
+        d_m = clearance_at(t_m)
+        stack.append((t_m, d_m, t_b, d_b))
+        stack.append((t_a, d_a, t_m, d_m))
     return None
 
 

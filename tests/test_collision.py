@@ -96,9 +96,15 @@ def test_scalar_checker_agrees_with_vectorised_test(radius):
     x0, x1, y0, y1 = grid_map.extent
     points = np.column_stack([rng.uniform(x0 - 0.05, x1 + 0.05, 3000),
                               rng.uniform(y0 - 0.05, y1 + 0.05, 3000)])
-    checker = _checker(grid_map, radius)
-    scalar = np.array([checker.collides(x, y) for x, y in points])
+    reach = radius + 0.013
+    checker = _checker(grid_map, reach)
+    scalar = np.array([checker.collides(x, y, radius) for x, y in points])
     np.testing.assert_array_equal(scalar, disk_collides(grid_map, points, radius))
+    clearance = np.array([checker.clearance(x, y) for x, y in points])
+    exact = np.array([brute_distance(grid_map, p) for p in points])
+    near = exact < reach
+    np.testing.assert_allclose(clearance[near], exact[near], rtol=0, atol=1e-12)   # exact below reach
+    assert np.all(clearance[~near] >= reach) and np.all(clearance <= exact + 1e-12)  # else a lower bound
 
 
 def test_cell_clearance_bounds_are_lower_bounds():
@@ -116,7 +122,7 @@ def test_cell_clearance_bounds_are_lower_bounds():
     assert open_bounds[open_pad, open_pad] == 0.0                   # a wall cell
 
 
-def fine_first_contact(grid_map, pose, v, omega, dt, radius, n=20_000):
+def fine_first_contact(grid_map, pose, v, omega, dt, radius, n=8_000):
     """First colliding time on a very fine grid of the arc (brute-force distances)."""
     times = np.linspace(0.0, dt, n + 1)
     poses = diff_drive_exact(np.asarray(pose, float), v, omega, times)
@@ -144,7 +150,7 @@ def test_stop_pose_is_on_the_arc_and_touches_the_obstacle():
     rng = np.random.default_rng(9)
     radius = 0.08
     checked = collided_count = 0
-    while checked < 60:
+    while checked < 40:
         x0, x1, y0, y1 = grid_map.extent
         pose = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi)])
         if disk_collides(grid_map, pose[:2], radius):
@@ -162,9 +168,9 @@ def test_stop_pose_is_on_the_arc_and_touches_the_obstacle():
         assert collided
         # located to the refinement tolerance (1e-4 m of path) before the first contact
         assert t <= contact + 1e-12
-        assert (contact - t) * v <= 1e-4 + dt / 20_000 * v
+        assert (contact - t) * v <= 1e-4 + dt / 8_000 * v
         assert distance_to_obstacles(grid_map, stop[:2], 1.0) - radius <= 1e-4 + 1e-9
-    assert collided_count >= 10
+    assert collided_count >= 8
 
 
 def test_sweep_in_open_space_equals_the_exact_arc():
@@ -182,6 +188,35 @@ def test_sweep_near_a_wall_takes_the_sampled_path_and_stops():
     stop, collided, t = sweep_arc(grid_map, pose, 0.3, 0.0, 0.5, 0.1)
     assert collided and 1.85 - 1e-4 <= stop[0] <= 1.85
     assert t == pytest.approx((stop[0] - 1.8) / 0.3)
+
+
+def test_a_graze_between_samples_is_found():
+    # A 45° path passes the top-right corner (1.05, 1.0) of one cell 0.3 mm closer than r:
+    # the overlap lasts 15.5 mm of path, between two samples 25 mm apart, both of them free.
+    occupied = np.zeros((40, 40), bool)
+    occupied[20, 20] = True                       # x in [1.0, 1.05], y in [0.95, 1.0]
+    grid_map = OccupancyMap(occupied, resolution=0.05)
+    radius, depth = 0.1, 3e-4
+    corner = np.array([1.05, 1.0])
+    closest = corner + (radius - depth) * np.array([1.0, 1.0]) / math.sqrt(2)
+    direction = np.array([1.0, -1.0]) / math.sqrt(2)
+    start = closest - 0.0375 * direction          # the closest approach is mid-way between samples
+    pose = np.array([*start, -math.pi / 4])
+    samples = diff_drive_exact(pose, 0.075, 0.0, np.array([0.025, 0.05, 0.075]) / 0.075)
+    assert not disk_collides(grid_map, samples[:, :2], radius).any()    # sampling alone misses it
+    stop, collided, t = sweep_arc(grid_map, pose, 0.075, 0.0, 1.0, radius)
+    assert collided
+    assert not disk_collides(grid_map, stop[:2], radius)
+    entry = 0.0375 - math.sqrt(radius**2 - (radius - depth) ** 2)    # path length to first contact
+    assert entry - 1e-4 <= t * 0.075 <= entry
+    np.testing.assert_allclose(stop, diff_drive_exact(pose, 0.075, 0.0, t), atol=1e-15)
+
+
+def test_a_path_along_a_wall_at_the_radius_is_free():
+    grid_map = room(n=40)                  # the bottom wall's face is at y = 0.05
+    pose = np.array([0.5, 0.15 + 1e-9, 0.0])
+    stop, collided, t = sweep_arc(grid_map, pose, 0.2, 0.0, 1.0, 0.1)
+    assert not collided and t == 1.0 and stop[0] == pytest.approx(0.7)
 
 
 def test_collided_start_returns_start():

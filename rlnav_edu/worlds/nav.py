@@ -235,7 +235,7 @@ class NavWorld(gym.Env):
         # Longest centre path of one command [m] (the skid-steer centre slides at
         # most at v; with x_icr = 0 it has no lateral speed).
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
-        self._reach = self.radius + max(self._path_lengths)
+        self._reach = self.radius + min(max(self._path_lengths), collision.shortcut_reach(self.map))
         origin = np.zeros(3)
         self._displacements = [tuple(float(c) for c in self._motion(a)(origin, v, w, self.dt))
                                for a, (v, w) in enumerate(self.commands)]
