@@ -6,7 +6,8 @@ Both sides go through ``gymnasium.make`` (with its wrappers) and replay a seeded
 random action sequence, resetting on termination or truncation (random actions
 collide often, so resets are part of the cost). CartPole-v1 is the baseline that
 makes the ratio comparable across machines.
-Measure with ``python -m pytest tests/benchmarks/test_bench_nav.py --benchmark-enable``;
+Measure with ``python -m pytest tests/benchmarks/test_bench_nav.py --benchmark-enable``
+(add ``--benchmark-timer=time.process_time`` on a shared machine to time one core's CPU);
 steps/s = ``N_STEPS / mean``.
 """
 
