@@ -496,7 +496,7 @@ def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
     return cached
 
 
-def _first_crossing(near: _NearSegments, u, w, dx, dy):
+def _first_crossing(near: _NearSegments, u, w, phi, dx, dy):
     """Smallest beam parameter ``t > 0`` [cells] at which each beam crosses a facing segment.
 
     A vertical segment lies on the line ``x = line`` and spans ``lo <= y <= hi``.
@@ -510,6 +510,10 @@ def _first_crossing(near: _NearSegments, u, w, dx, dy):
     from free space. A beam parallel to a segment gives ``t_lo, t_hi = ±inf`` (or
     nan), for which the test is still right (the caller silences the warnings).
 
+    Few pairs: every beam is tested against every facing segment. Many (a cluttered
+    map, or many beams): each segment only against the beams within the angle it
+    subtends (:func:`_pairs_by_angle`).
+
     Returns
     -------
     numpy.ndarray, shape (n_beams,)
@@ -520,20 +524,53 @@ def _first_crossing(near: _NearSegments, u, w, dx, dy):
     facing = near.side * numer[0] > 0
     numer = numer[:, facing]
     n_v = int(np.count_nonzero(facing[:near.n_vertical]))
-    directions = np.array((dx, dy, dy, dx, dx))[:, :, None]       # (dx, dy, dy) vertical, (dy, dx, dx)
-    n_beams, n_facing = dx.shape[0], numer.shape[1]
-    chunk = max(1, _PAIRS_PER_CHUNK // max(n_beams, 1))
-    if n_facing <= chunk:
-        return _crossing_block(numer, n_v, directions)
-    best = np.full(n_beams, math.inf)
-    for start in range(0, n_facing, chunk):                         # bounded memory on huge maps
-        stop = min(start + chunk, n_facing)
-        block_v = min(max(n_v - start, 0), stop - start)
-        np.minimum(best, _crossing_block(numer[:, start:stop], block_v, directions), out=best)
+    directions = np.array((dx, dy, dy, dx, dx))          # rows 0-2 for vertical, 2-4 for horizontal
+    if dx.shape[0] * numer.shape[1] <= _ALL_PAIRS_UP_TO:
+        return _crossing_block(numer, n_v, directions[:, :, None])
+    best = np.full(dx.shape[0], math.inf)
+    for start in range(0, numer.shape[1], _SEGMENTS_PER_BLOCK):    # bounded memory on huge maps
+        block = numer[:, start:start + _SEGMENTS_PER_BLOCK]
+        segment, beam = _pairs_by_angle(block, max(min(n_v - start, block.shape[1]), 0), phi)
+        rows = np.arange(3)[:, None] + np.where(segment < n_v - start, 0, 2)[None, :]
+        t, t_lo, t_hi = block[:, segment] / directions[rows, beam[None, :]]
+        on_segment = ((t - t_lo) * (t - t_hi) <= 0.0) & (t > 0.0)
+        np.minimum.at(best, beam[on_segment], t[on_segment])
     return best
 
 
-_PAIRS_PER_CHUNK = 1 << 17        # beams x segments per block (3 float64 arrays of 1 MiB each)
+_ALL_PAIRS_UP_TO = 1 << 13        # beams x facing segments tested all against all
+_SEGMENTS_PER_BLOCK = 1 << 14     # facing segments per block on the angular path
+_ANGLE_MARGIN = 1e-9              # [rad] widening of each segment's angular interval
+
+
+def _pairs_by_angle(numer, n_v, phi):
+    """(segment, beam) index pairs with the beam inside the angle the segment subtends.
+
+    A facing segment does not pass through the origin, so seen from it it spans an
+    angle below π, between the directions to its two ends. The beams are sorted by
+    direction once; two binary searches per segment find those in its interval,
+    widened by ``_ANGLE_MARGIN`` so rounding never drops a beam that touches an end.
+    The exact test of :func:`_first_crossing` then decides, so the culling changes
+    no range.
+    """
+    normal, first, second = numer
+    vertical = np.arange(numer.shape[1]) < n_v
+    angle_1 = np.where(vertical, np.arctan2(first, normal), np.arctan2(normal, first))
+    angle_2 = np.where(vertical, np.arctan2(second, normal), np.arctan2(normal, second))
+    turn = np.remainder(angle_2 - angle_1 + math.pi, TWO_PI) - math.pi     # signed, |turn| < π
+    start = np.remainder(np.where(turn >= 0, angle_1, angle_2) - _ANGLE_MARGIN, TWO_PI)
+    stop = start + np.abs(turn) + 2 * _ANGLE_MARGIN
+    beam_angles = np.remainder(phi, TWO_PI)
+    order = np.argsort(beam_angles, kind="stable")
+    sorted_angles = beam_angles[order]
+    twice = np.concatenate([sorted_angles, sorted_angles + TWO_PI])    # intervals may wrap past 2π
+    lo = np.searchsorted(twice, start, side="left")
+    hi = np.searchsorted(twice, stop, side="right")
+    counts = hi - lo
+    segment = np.repeat(np.arange(numer.shape[1]), counts)
+    offsets = np.arange(segment.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    beam = order[(np.repeat(lo, counts) + offsets) % phi.shape[0]]
+    return segment, beam
 
 
 def _crossing_block(numer, n_v, directions):
@@ -575,7 +612,7 @@ def _cast(grid_map: OccupancyMap, pose, angles, max_range):
     phi = theta + angles
     dx, dy = np.cos(phi), np.sin(phi)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # beams (nearly) parallel to a line
-        t = _first_crossing(near, u, w, dx, dy)
+        t = _first_crossing(near, u, w, phi, dx, dy)
     ranges = np.minimum(t * resolution, max_range)
     # Degenerate geometry (an origin exactly on a grid line): leave the affected beams
     # to the traversal, whose half-open cell convention then decides.

@@ -322,18 +322,21 @@ def test_beam_cells_walk_the_traversal():
             assert distances[-1] == cast_rays(grid, pose, [0.0], 50.0)[0]
 
 
-def test_segment_chunks_give_the_same_ranges(monkeypatch):
+@pytest.mark.parametrize("all_pairs_up_to, segments_per_block", [(0, 5), (0, 1 << 14), (1 << 30, 1 << 14)])
+def test_angular_culling_and_blocks_give_the_same_ranges(monkeypatch, all_pairs_up_to, segments_per_block):
+    # Force the angle-culled path (in blocks of 5 segments, or one block) or the all-pairs one.
     import rlnav_edu.lidar as lidar_module
 
+    monkeypatch.setattr(lidar_module, "_ALL_PAIRS_UP_TO", all_pairs_up_to)
+    monkeypatch.setattr(lidar_module, "_SEGMENTS_PER_BLOCK", segments_per_block)
     rng = np.random.default_rng(8)
-    grid = OccupancyMap(rng.random((60, 60)) < 0.2, resolution=0.1)
-    angles = beam_angles(90, 2 * math.pi)
-    poses = [random_pose(rng, grid) for _ in range(5)]
-    whole = [cast_rays(grid, pose, angles, 20.0) for pose in poses]
-    monkeypatch.setattr(lidar_module, "_PAIRS_PER_CHUNK", 500)     # ~5 segments per block
-    for pose, expected in zip(poses, whole):
-        np.testing.assert_array_equal(cast_rays(grid, pose, angles, 20.0), expected)
-        np.testing.assert_array_equal(scan_reference(grid, pose, angles, 20.0), expected)
+    for trial in range(40):
+        grid = random_map(rng)
+        pose = random_pose(rng, grid, aligned=trial % 2 == 0)
+        angles = beam_angles(int(rng.integers(1, 200)), 2 * math.pi if trial % 3 else rng.uniform(0.1, 6))
+        max_range = float(rng.uniform(0.1, 20.0))
+        np.testing.assert_array_equal(cast_rays(grid, pose, angles, max_range),
+                                      scan_reference(grid, pose, angles, max_range))
 
 
 def test_lidar_pickles_with_read_only_angles():
