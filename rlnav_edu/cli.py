@@ -86,12 +86,9 @@ def _out_dir(value: str | None, default: str) -> Path:
 
 
 def _write_bytes(path: Path, data: bytes) -> None:
-    from rlnav_edu.agents.base import _readable
-    from rlnav_edu.maps import _atomic_write
+    from rlnav_edu._io import atomic_write
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, data)
-    _readable(path)
+    atomic_write(path, data)
 
 
 def _write_csv(path: Path, frame) -> None:

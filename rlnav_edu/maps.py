@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,8 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from rlnav_edu._io import atomic_write as _atomic_write
 
 __all__ = [
     "MapFormatError",
@@ -578,18 +579,6 @@ def load_ros_map(path: str | os.PathLike) -> OccupancyMap:
                             wind=wind, name=str(doc.get("name", path.stem)), meta=meta)
     except MapFormatError as error:
         raise MapFormatError(str(error).removeprefix("<map>: "), path=path) from None
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def _ros_files(grid: OccupancyMap, yaml_path: Path) -> tuple[bytes, bytes]:

@@ -359,3 +359,15 @@ def test_bundled_maps_ship_in_the_wheel(tmp_path):
         assert any(re.fullmatch(rf"rlnav_edu/_grids/{re.escape(stem)}\.(txt|yaml)", n) for n in names)
     assert "rlnav_edu/_grids/lab.pgm" in names
     assert bundled_map_dir().is_dir()
+
+
+def test_saved_files_get_the_usual_mode_not_mkstemps_private_one(tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        path = save_map(load_map("cliff"), tmp_path / "sub" / "cliff.yaml")
+    finally:
+        os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o644
+    assert path.with_suffix(".pgm").stat().st_mode & 0o777 == 0o644

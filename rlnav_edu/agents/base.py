@@ -36,7 +36,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from rlnav_edu.maps import _atomic_write
+from rlnav_edu._io import atomic_write
 
 __all__ = ["FORMAT_VERSION", "Agent", "load_npz", "save_npz"]
 
@@ -132,17 +132,8 @@ def save_npz(path: str | os.PathLike, algo: str, config: dict[str, Any],
     payload["__config__"] = np.array(config_text)
     buffer = io.BytesIO()
     np.savez(buffer, **payload)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, buffer.getvalue())
-    _readable(path)
+    atomic_write(path, buffer.getvalue())
     return path
-
-
-def _readable(path: Path) -> None:
-    """Give a file written through a temporary file the usual mode (0o666 minus the umask)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
 
 
 def load_npz(path: str | os.PathLike,

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rlnav_edu.maps import _atomic_write
+from rlnav_edu._io import atomic_write as _atomic_write
 from rlnav_edu.stats import mean_ci
 
 __all__ = ["SUMMARY_COLUMNS", "Report", "load_summary", "render_table", "summary_row", "update_table"]
@@ -62,12 +62,15 @@ class Report:
         One row per headline number, columns :data:`SUMMARY_COLUMNS`.
     figures : dict of str to matplotlib Figure
         Written as ``<name>.png``.
+    tables : dict of str to pandas.DataFrame
+        Further tidy tables (e.g. binned learning curves), written as ``<name>.csv``.
     """
 
     system: str
     results: pd.DataFrame
     summary: pd.DataFrame
     figures: dict = field(default_factory=dict)
+    tables: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         missing = [c for c in SUMMARY_COLUMNS if c not in self.summary.columns]
@@ -80,7 +83,7 @@ class Report:
                 raise ValueError(f"results of {self.system!r} lack the {column!r} column")
 
     def write(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``results.csv``, ``summary.csv``, ``summary.json`` and one PNG per figure.
+        """Write ``results.csv``, ``summary.csv``, ``summary.json``, one CSV per table and one PNG per figure.
 
         Every file is written atomically. Returns the paths by file name.
         """
@@ -97,6 +100,10 @@ class Report:
         records = [{k: _json_value(v) for k, v in row.items()}
                    for row in self.summary.to_dict(orient="records")]
         put("summary.json", (json.dumps(records, indent=2) + "\n").encode())
+        for name, table in self.tables.items():
+            if name in ("results", "summary"):
+                raise ValueError(f"report table name {name!r} is reserved")
+            put(f"{name}.csv", table.to_csv(index=False).encode())
         for name, figure in self.figures.items():
             buffer = io.BytesIO()
             figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
