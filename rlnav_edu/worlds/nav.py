@@ -67,7 +67,7 @@ class NavReward:
 
     with ``e_t`` the heading error to the goal (S1's "angular distance", scaled to
     [0, 1]) and ``ℓ_i`` the LiDAR ranges. The clearance term is the penalty S1
-    names as future work (section 13); it is off by default.
+    names as future work (its discussion of Fig. 18 and conclusions); it is off by default.
 
     Parameters
     ----------
@@ -113,8 +113,9 @@ class NavWorld(gym.Env):
     circular arc of a differential drive (seed S4 eqs. 1-6, corrected), the ICR
     model of a skid-steer rover (S1 eqs. 1-9) or the Euler odometry of S2
     (eqs. 5-7), chosen by ``robot``. The footprint is tested against the occupied
-    cells along the whole motion (a swept test, so no wall can be tunnelled
-    through); the LiDAR ranges are exact cell-boundary traversals.
+    cells along the whole motion (:func:`rlnav_edu.collision.sweep_arc`, exact to
+    0.1 mm of path, so no wall can be tunnelled through); the LiDAR ranges are
+    exact cell-boundary traversals.
 
     ## Action Space
     ``Discrete(n)``: action ``a`` applies the command ``actions[a] = (v, ω)``.
