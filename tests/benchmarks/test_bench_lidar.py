@@ -8,6 +8,8 @@ Groups:
   a wall ring and 30 random rectangular obstacles, fixed seed).
 * ``lidar-24`` — 24 beams at 3.5 m (the TurtleBot3-like sensor) on the bundled ``room``
   (100 x 100 cells of 0.05 m, NavWorld's default map).
+* ``lidar-360-cave`` — 360 beams at 12 m on a cluttered 200 x 200 cave with ragged walls
+  (≈ 6,000 boundary segments), where culling pairs by angle matters.
 
 Each round scans from the same 50 free poses, so scans/s = 50 / (mean round time).
 With benchmarks enabled, the ``ours`` tests also time both sides *interleaved* in
@@ -43,6 +45,18 @@ def benchmark_map(n_cells: int = 200, n_obstacles: int = 30, seed: int = 0) -> O
     return OccupancyMap(occupied, resolution=0.05, name=f"bench-{n_cells}")
 
 
+def cave_map(n_cells: int = 200, seed: int = 0) -> OccupancyMap:
+    """A cluttered map with ragged walls (cellular-automaton caves): thousands of boundary segments."""
+    rng = np.random.default_rng(seed)
+    occupied = rng.random((n_cells, n_cells)) < 0.45
+    for _ in range(5):                           # a cell becomes rock with >= 5 rock cells in its 3x3
+        padded = np.pad(occupied, 1, constant_values=True).astype(int)
+        neighbours = sum(padded[1 + dr:n_cells + 1 + dr, 1 + dc:n_cells + 1 + dc]
+                         for dr in (-1, 0, 1) for dc in (-1, 0, 1))
+        occupied = neighbours >= 5
+    return OccupancyMap(occupied, resolution=0.05, name=f"cave-{n_cells}")
+
+
 def free_poses(grid_map: OccupancyMap, n: int = N_POSES, seed: int = 1) -> list[tuple[float, float, float]]:
     rng = np.random.default_rng(seed)
     free = np.argwhere(~grid_map.occupied)
@@ -74,6 +88,7 @@ def march_scan(grid_map: OccupancyMap, pose, angles, max_range: float, step: flo
 CASES = {
     "lidar-360": (benchmark_map(200), Lidar.s1(noise_std=0.0)),
     "lidar-24": (load_map("room"), Lidar.turtlebot3()),
+    "lidar-360-cave": (cave_map(200), Lidar.s1(noise_std=0.0)),
 }
 
 
@@ -147,5 +162,20 @@ def _report(benchmark, grid_map, lidar, poses):
     baseline, ours = _interleaved_ratio(grid_map, lidar, poses)
     benchmark.extra_info.update(baseline_scans_per_s=1 / baseline, ours_scans_per_s=1 / ours,
                                 ratio=baseline / ours)
-    print(f"\n{lidar.n_beams} beams at {lidar.max_range} m on {grid_map.shape}: baseline "
+    print(f"\n{lidar.n_beams} beams at {lidar.max_range} m on {grid_map.name} {grid_map.shape}: baseline "
           f"{1 / baseline:,.0f} scans/s, ours {1 / ours:,.0f} scans/s, ratio {baseline / ours:.1f}x")
+
+
+@pytest.mark.benchmark(group="lidar-360-cave")
+def test_lidar360_cave_baseline_march(benchmark):
+    grid_map, lidar = CASES["lidar-360-cave"]
+    benchmark(_baseline, grid_map, lidar, free_poses(grid_map))
+
+
+@pytest.mark.benchmark(group="lidar-360-cave")
+def test_lidar360_cave_ours(benchmark):
+    grid_map, lidar = CASES["lidar-360-cave"]
+    poses = free_poses(grid_map)
+    _ours(grid_map, lidar, poses)
+    benchmark(_ours, grid_map, lidar, poses)
+    _report(benchmark, grid_map, lidar, poses)
