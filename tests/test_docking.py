@@ -149,6 +149,26 @@ def test_lidar_exact_in_the_empty_arena_and_against_the_box():
     np.testing.assert_allclose(env.ranges, [1.0, 1.8, 2.0, 1.2], atol=1e-12)
 
 
+def test_lidar_matches_a_fine_ray_march_with_the_box():
+    env = DockingWorld(obstacle_prob=1.0, lidar_range=3.5)
+    env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    march = np.arange(0.0, 3.5, 1e-4)
+    for _ in range(20):
+        env.reset()
+        pose = env.pose + np.array([0.0, 0.0, rng.uniform(-1, 1)])
+        expected = []
+        for angle in env.angles:
+            xs = pose[0] + march * math.cos(pose[2] + angle)
+            ys = pose[1] + march * math.sin(pose[2] + angle)
+            inside = (xs > 0) & (xs < 3) & (ys > 0) & (ys < 3)
+            bx, by = env.box
+            inside &= ~((np.abs(xs - bx) < 0.15) & (np.abs(ys - by) < 0.15))
+            first = np.argmin(inside) if not inside.all() else len(march)
+            expected.append(march[first] if first < len(march) else 3.5)
+        np.testing.assert_allclose(env.scan(pose), np.clip(expected, 0.12, 3.5), atol=1.5e-4)
+
+
 def test_collision_with_wall_and_box_stops_at_last_free_pose():
     env = make()
     place(env, (1.5, 2.85, math.pi / 2))  # 0.05 m to go before the disk touches the wall
@@ -248,7 +268,7 @@ def test_scripted_controller_docks_in_every_obstacle_free_trial():
 def test_registered_preset_and_errors():
     env = gym.make("rlnav_edu/Docking-v0")
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (N_TAG + 12,) and env.spec.max_episode_steps == 200
+    assert obs.shape == (N_TAG + 24,) and env.spec.max_episode_steps == 200
     frame = gym.make("rlnav_edu/Docking-v0", render_mode="rgb_array")
     frame.reset(seed=0)
     assert frame.render().dtype == np.uint8

@@ -121,7 +121,8 @@ class DockingReward:
     progress : float
         :math:`k_\rho` [1/m].
     lateral : float
-        :math:`k_\ell` [1/m].
+        :math:`k_\ell` [1/m]. Off by default: a pull towards the approach line holds
+        the robot in front of the box (going round it costs lateral potential).
     heading : float
         :math:`k_\theta` [1/rad].
     heading_radius : float
@@ -132,7 +133,7 @@ class DockingReward:
     collision: float = -10.0
     step: float = 0.01
     progress: float = 2.0
-    lateral: float = 1.0
+    lateral: float = 0.0
     heading: float = 0.5
     heading_radius: float = 0.5
 
@@ -237,7 +238,7 @@ class DockingWorld(gym.Env):
 
     def __init__(self, *, size: float = 3.0, dt: float = 0.25, radius: float = 0.1,
                  actions=None, odometry: str = "exact", obstacle_prob: float = 0.5,
-                 start_distance=None, n_beams: int = 12, lidar_range: float = 1.5,
+                 start_distance=None, n_beams: int = 24, lidar_range: float = 1.5,
                  lidar_noise: float = 0.0, camera_fov: float = math.radians(70.0),
                  camera_range: float = 3.0, max_steps: int = 200,
                  reward: DockingReward | dict | None = None, render_mode: str | None = None) -> None:
@@ -296,7 +297,6 @@ class DockingWorld(gym.Env):
         self.tag_yaw = -0.5 * math.pi
         self.dock = np.array([0.5 * self.size, self.size - self.dock_offset, 0.5 * math.pi])
         self.angles = beam_angles(self.n_beams, _TWO_PI)
-        self._angle_list = [float(a) for a in self.angles]
         self._range_scale = 2.0 / (self.lidar_range - self.lidar_min_range)
         self._sub_steps = [max(1, math.ceil(abs(v) * self.dt / 0.01), math.ceil(abs(w) * self.dt / 0.05))
                            for v, w in self.commands]
@@ -343,32 +343,24 @@ class DockingWorld(gym.Env):
         box by the slab test :math:`t = \\max(t^x_\\text{in}, t^y_\\text{in})` when
         :math:`t_\\text{in} \\le t_\\text{out}`; clipped to ``[0.12, lidar_range]``.
         """
-        x, y, theta = (float(v) for v in pose)
-        size, lo, hi = self.size, self.lidar_min_range, self.lidar_range
-        box = self.box
-        if box is not None:
+        x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+        heading = theta + self.angles
+        c, s = np.cos(heading), np.sin(heading)
+        np.copysign(np.maximum(np.abs(c), 1e-12), c, out=c)  # a beam parallel to an axis: t -> 1e12 m
+        np.copysign(np.maximum(np.abs(s), 1e-12), s, out=s)
+        inv_c, inv_s = 1.0 / c, 1.0 / s
+        t = np.minimum((np.where(c > 0, self.size, 0.0) - x) * inv_c,
+                       (np.where(s > 0, self.size, 0.0) - y) * inv_s)
+        if self.box is not None:
             h = 0.5 * self.box_size
-            bx0, bx1, by0, by1 = box[0] - h - x, box[0] + h - x, box[1] - h - y, box[1] + h - y
-        ranges = []
-        for angle in self._angle_list:  # plain math on 12 beams beats numpy's per-call overhead
-            c, s = math.cos(theta + angle), math.sin(theta + angle)
-            if abs(c) < 1e-12:
-                c = 1e-12
-            if abs(s) < 1e-12:
-                s = 1e-12
-            t = min(((size - x) if c > 0 else -x) / c, ((size - y) if s > 0 else -y) / s)
-            if box is not None:
-                tx1, tx2 = bx0 / c, bx1 / c
-                ty1, ty2 = by0 / s, by1 / s
-                t_in = max(min(tx1, tx2), min(ty1, ty2))
-                t_out = min(max(tx1, tx2), max(ty1, ty2))
-                if t_in <= t_out and t_out > 0 and t_in < t:
-                    t = max(t_in, 0.0)
-            ranges.append(t)
-        t = np.array(ranges)
+            tx1, tx2 = (self.box[0] - h - x) * inv_c, (self.box[0] + h - x) * inv_c
+            ty1, ty2 = (self.box[1] - h - y) * inv_s, (self.box[1] + h - y) * inv_s
+            t_in = np.maximum(np.minimum(tx1, tx2), np.minimum(ty1, ty2))
+            t_out = np.minimum(np.maximum(tx1, tx2), np.maximum(ty1, ty2))
+            t = np.where((t_in <= t_out) & (t_out > 0) & (t_in < t), np.maximum(t_in, 0.0), t)
         if self.lidar_noise > 0:
             t = t + self.np_random.normal(0.0, self.lidar_noise, t.shape)
-        return np.clip(t, lo, hi)
+        return np.clip(t, self.lidar_min_range, self.lidar_range)
 
     def sees_tag(self, pose) -> bool:
         """Whether the camera at ``pose`` sees the tag (range, field of view, in front of its face)."""
