@@ -24,6 +24,7 @@ how saved linear agents carry their features.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -98,8 +99,8 @@ def box_bounds(space, low=None, high=None) -> tuple[np.ndarray, np.ndarray]:
 def _check_bounds(low, high) -> tuple[np.ndarray, np.ndarray]:
     low = np.atleast_1d(np.asarray(low, dtype=np.float64))
     high = np.atleast_1d(np.asarray(high, dtype=np.float64))
-    if low.ndim != 1 or low.shape != high.shape:
-        raise ValueError(f"low and high must be 1-D and of equal length, got shapes {low.shape} "
+    if low.ndim != 1 or low.shape != high.shape or low.size == 0:
+        raise ValueError(f"low and high must be 1-D, non-empty and of equal length, got shapes {low.shape} "
                          f"and {high.shape}")
     if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
         raise ValueError(f"bounds must be finite, got low={low.tolist()}, high={high.tolist()}")
@@ -388,8 +389,9 @@ class TileCoder(FeatureMap):
         for value, (low, scale, wrap, stride, radix) in zip(values, self._dims):
             u = (value - low) * scale
             if wrap:
-                if u != u:
-                    raise ValueError(f"TileCoder got a NaN observation: {values}")
+                if not math.isfinite(u):
+                    raise ValueError(f"TileCoder got a NaN or infinite value in a periodic (wrap) "
+                                     f"dimension: {values}")
                 q = int(u % cap)
                 if q >= cap:  # u % cap rounds up to cap for tiny negative u
                     q = 0
@@ -431,8 +433,9 @@ class TileCoder(FeatureMap):
         if x.ndim != 2 or x.shape[1] != self.n_dims:
             raise ValueError(f"TileCoder.tiles expected observations of shape (N, {self.n_dims}), got "
                              f"shape {x.shape}")
-        if np.isnan(x).any():
-            raise ValueError("TileCoder.tiles got NaN observations")
+        if np.isnan(x).any() or not np.isfinite(x[:, self.wrap]).all():
+            raise ValueError("TileCoder.tiles got NaN observations (or infinite values in a periodic "
+                             "dimension)")
         unhashed = self._unhashed_batch(x)
         return self._hash(unhashed) if self.size is not None else unhashed
 

@@ -158,7 +158,11 @@ def test_wrapped_coordinates_stay_below_tiles_per_dim():
     xs = np.linspace(-2, 2, 4001)
     coords = [decode(coder, i)[1][0] for x in xs for i in coder([x])]
     assert max(coords) == 2 and min(coords) == 0
-    assert np.isclose(coder([-1e-300]), coder([0.0])).all()  # tiny negatives wrap to tile 0, not 3
+    np.testing.assert_array_equal(coder([-1e-300]), coder([0.0]))  # tiny negatives wrap to tile 0, not 3
+    with pytest.raises(ValueError, match="infinite value in a periodic"):
+        coder([math.inf])
+    with pytest.raises(ValueError, match="infinite values in a periodic"):
+        coder.tiles([[math.inf]])
 
 
 # ------------------------------------------------------------- agreement of the paths
@@ -321,6 +325,8 @@ def test_bad_construction_arguments():
         TileCoder([0.0, 1.0], [1.0, 1.0])
     with pytest.raises(ValueError, match="finite"):
         TileCoder([0.0], [np.inf])
+    with pytest.raises(ValueError, match="non-empty"):
+        TileCoder([], [])
     with pytest.raises(ValueError, match="n_tilings must be a positive integer"):
         TileCoder([0.0], [1.0], n_tilings=0)
     with pytest.raises(ValueError, match="size=3 is smaller than n_tilings=8"):
