@@ -7,7 +7,8 @@ cos of the heading error, see :class:`~rlnav_edu.worlds.nav.NavWorld`):
 
 * **sector minima** :math:`m_j = \\min_{i \\in \\text{sector } j} \\ell_i` [m]: the beams
   are split by angle into ``n_sectors`` equal sectors of the field of view ``fov``
-  (centred on the heading, counter-clockwise from the right), sector :math:`j`
+  (centred on the heading; counted counter-clockwise from angle −fov/2, straight behind for
+  the full circle), sector :math:`j`
   covering :math:`[-\\text{fov}/2 + j w,\\ -\\text{fov}/2 + (j+1) w)` with
   :math:`w = \\text{fov}/n_\\text{sectors}`; with the full circle and 4 sectors they are
   back-right, front-right, front-left, back-left;
