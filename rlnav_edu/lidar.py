@@ -203,7 +203,8 @@ def _grid_frame(grid_map: OccupancyMap, pose):
     if not isinstance(grid_map, OccupancyMap):
         raise TypeError(f"expected an OccupancyMap, got {type(grid_map).__name__}")
     try:
-        x, y, theta = (float(value) for value in pose)
+        x, y, theta = pose
+        x, y, theta = float(x), float(y), float(theta)
     except (TypeError, ValueError):
         raise ValueError(f"pose must be three numbers (x [m], y [m], theta [rad]); got {pose!r}") from None
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
@@ -438,7 +439,7 @@ class _NearSegments:
     horizontal: np.ndarray               # (4, n_horizontal)
     bounds: np.ndarray                   # (3, n): line, lo, hi of both, vertical first
     side: np.ndarray                     # (n,)
-    origin_index: np.ndarray             # (3, n): 0 where u is subtracted from ``bounds``, 1 where w
+    subtract_w: np.ndarray               # (3, n) bool: w (else u) is subtracted from ``bounds``
     n_vertical: int
 
 
@@ -463,12 +464,12 @@ def _segment_gap(segments: np.ndarray, vertical: bool, box_lo_x, box_hi_x, box_l
 def _near_segments(vertical: np.ndarray, horizontal: np.ndarray) -> _NearSegments:
     n_vertical = vertical.shape[1]
     both = np.hstack([vertical, horizontal])
-    origin_index = np.zeros((3, both.shape[1]), dtype=np.intp)
-    origin_index[1:, :n_vertical] = 1            # vertical: line − u, lo − w, hi − w
-    origin_index[0, n_vertical:] = 1             # horizontal: line − w, lo − u, hi − u
+    subtract_w = np.zeros((3, both.shape[1]), dtype=bool)
+    subtract_w[1:, :n_vertical] = True           # vertical: line − u, lo − w, hi − w
+    subtract_w[0, n_vertical:] = True            # horizontal: line − w, lo − u, hi − u
     return _NearSegments(vertical=np.ascontiguousarray(vertical), horizontal=np.ascontiguousarray(horizontal),
                          bounds=np.ascontiguousarray(both[:3]), side=both[3].copy(),
-                         origin_index=origin_index, n_vertical=n_vertical)
+                         subtract_w=subtract_w, n_vertical=n_vertical)
 
 
 def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
@@ -520,7 +521,7 @@ def _first_crossing(near: _NearSegments, u, w, phi, dx, dy):
         ``inf`` where no facing segment is crossed.
     """
     # Numerators line − p_normal, lo − p_along, hi − p_along; keep the facing segments.
-    numer = near.bounds - np.array((u, w))[near.origin_index]
+    numer = near.bounds - np.where(near.subtract_w, w, u)
     facing = near.side * numer[0] > 0
     numer = numer[:, facing]
     n_v = int(np.count_nonzero(facing[:near.n_vertical]))
@@ -601,7 +602,9 @@ def _cast(grid_map: OccupancyMap, pose, angles, max_range):
     """Exact ranges [m] (unclipped below) and whether the pose is in an occupied cell."""
     u, w, theta = _grid_frame(grid_map, pose)
     max_range = _check_max_range(max_range)
-    angles = np.asarray(angles, dtype=float).reshape(-1)
+    angles = np.asarray(angles, dtype=float)
+    if angles.ndim != 1:
+        angles = angles.reshape(-1)
     occupied_up = grid_map.occupied[::-1]
     col, row = math.floor(u), math.floor(w)
     if _blocked(occupied_up, col, row):
@@ -613,7 +616,8 @@ def _cast(grid_map: OccupancyMap, pose, angles, max_range):
     dx, dy = np.cos(phi), np.sin(phi)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # beams (nearly) parallel to a line
         t = _first_crossing(near, u, w, phi, dx, dy)
-    ranges = np.minimum(t * resolution, max_range)
+    ranges = np.multiply(t, resolution, out=t)
+    np.minimum(ranges, max_range, out=ranges)
     # Degenerate geometry (an origin exactly on a grid line): leave the affected beams
     # to the traversal, whose half-open cell convention then decides.
     redo = None
