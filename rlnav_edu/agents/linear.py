@@ -48,6 +48,8 @@ __all__ = [
 #: Eligibility-trace kinds of :func:`linear_sarsa_lambda_update`.
 ELIGIBILITY_KINDS = ("accumulating", "replacing")
 
+_sum = np.add.reduce  # ndarray.sum without its Python wrapper (the same pairwise sum)
+
 
 # ==================================================================== helpers
 def _check_weights(w) -> None:
@@ -85,7 +87,7 @@ def _q(w: np.ndarray, phi: np.ndarray, a: int) -> float:
     row = w[a]
     if phi.dtype.kind == "f":
         return float(row @ phi)
-    return float(row[phi].sum())
+    return float(_sum(row[phi]))
 
 
 def action_values(w: np.ndarray, phi) -> np.ndarray:
@@ -105,7 +107,7 @@ def _add_gradient(target: np.ndarray, a: int, phi: np.ndarray, scale) -> None:
     """``target[a] += scale * ∇_w q(s, a)`` (repeated active indices count repeatedly)."""
     if phi.dtype.kind == "f":
         target[a] += scale * phi
-    elif np.ndim(scale):
+    elif isinstance(scale, np.ndarray) and scale.ndim:
         np.add.at(target[a], phi, scale[phi])
     else:
         np.add.at(target[a], phi, scale)
