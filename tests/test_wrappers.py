@@ -151,3 +151,17 @@ def test_bad_arguments_and_inputs():
     env = QuantizedNavObservation(world)
     with pytest.raises(ValueError, match=r"NavWorld observation of shape \(27,\), got shape \(26,\)"):
         env.quantize(np.zeros(26))
+
+
+def test_any_observation_in_the_box_maps_into_the_spaces(quantized):
+    sectors = SectorNavObservation(NavWorld(BOX))
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        obs = rng.uniform(-1, 1, 27).astype(np.float32)
+        obs[25:] = [math.sin(b := rng.uniform(-math.pi, math.pi)), math.cos(b)]
+        sector_bins, bearing_bin, distance_bin = quantized.quantize(obs)
+        assert all(0 <= s < 3 for s in sector_bins) and 0 <= bearing_bin < 8 and 0 <= distance_bin < 3
+        state = quantized.observation(obs)
+        assert quantized.observation_space.contains(state)
+        assert quantized.decode(state) == (sector_bins, bearing_bin, distance_bin)
+        assert sectors.observation_space.contains(sectors.observation(obs))
