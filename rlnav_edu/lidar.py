@@ -17,7 +17,8 @@ Two implementations compute the same numbers:
   boundaries between free and occupied cells are collected and merged into
   maximal straight segments (cached in ``map._cache``). A scan keeps the segments
   within range (a coarse bucket grid, also cached) that *face* the sensor, and
-  intersects all beams with them at once in numpy. Every comparison it makes is
+  intersects all beams with them at once in numpy (on cluttered maps, each segment
+  only with the beams inside the angle it subtends). Every comparison it makes is
   the same floating-point comparison the traversal makes (the same
   ``(boundary − origin)/direction`` quotients), so both agree to the last bit.
 
@@ -472,6 +473,11 @@ def _near_segments(vertical: np.ndarray, horizontal: np.ndarray) -> _NearSegment
                          subtract_w=subtract_w, n_vertical=n_vertical)
 
 
+def _reach(cells: float) -> float:
+    """Round a reach [cells] up to a power of √2, so varying ``max_range`` values share few caches."""
+    return 2.0 ** (math.ceil(2.0 * math.log2(max(cells, 1.0))) / 2.0)
+
+
 def _buckets(grid_map: OccupancyMap, reach: float) -> _Buckets:
     """Segments within ``reach`` [cells] of each bucket, cached per map and reach."""
     key = f"lidar_buckets:{reach!r}"
@@ -610,7 +616,7 @@ def _cast(grid_map: OccupancyMap, pose, angles, max_range):
     if _blocked(occupied_up, col, row):
         return np.zeros(angles.shape), True
     resolution = grid_map.resolution
-    buckets = _buckets(grid_map, max_range / resolution + 1.0)
+    buckets = _buckets(grid_map, _reach(max_range / resolution + 1.0))
     near = buckets.near[int(w // buckets.size) * buckets.n_x + int(u // buckets.size)]
     phi = theta + angles
     dx, dy = np.cos(phi), np.sin(phi)

@@ -344,3 +344,11 @@ def test_lidar_pickles_with_read_only_angles():
 
     lidar = pickle.loads(pickle.dumps(Lidar.s1(n_beams=100)))
     assert lidar == Lidar.s1(n_beams=100) and not lidar.angles.flags.writeable
+
+
+def test_varying_max_range_shares_few_caches():
+    grid = room_map()
+    rng = np.random.default_rng(4)
+    for distance in rng.uniform(0.1, 6.0, 200):          # e.g. line-of-sight checks to many goals
+        cast_rays(grid, (1.0, 2.0, 0.3), [0.0], float(distance))
+    assert sum(key.startswith("lidar_buckets") for key in grid._cache) <= 12
