@@ -43,11 +43,12 @@ WIDTHS = (32, 50, 64)
 #: S2 Table 3: success after 500 training iterations, of 250 trials.
 PAPER = {32: 0.960, 50: 0.996, 64: 0.996}
 
-#: DQN settings (S2 gives none). 3-step returns carry the terminal reward back
-#: through the slow final approach; lr 5e-4 halved every 15k updates keeps the late
-#: policy from drifting; ε from 1 to 0.05 over the first 15k steps.
-AGENT: dict = {"double": True, "lr": 5e-4, "lr_decay": (15_000, 0.5), "gamma": 0.99, "batch_size": 64,
-               "buffer_size": 50_000, "learning_starts": 1_000, "train_freq": 2, "target_update": 500,
+#: DQN settings (S2 gives none; chosen by single-seed probes at width 64, see docs/papers.md).
+#: 3-step returns carry the terminal reward back through the slow final approach (1-step
+#: returns peaked lower and collided more); a hard target copy every 1,000 steps at lr 3e-4
+#: was steadier than 500 steps at 5e-4; ε falls from 1 to 0.05 over the first 15k steps.
+AGENT: dict = {"double": True, "lr": 3e-4, "gamma": 0.99, "batch_size": 64, "buffer_size": 50_000,
+               "learning_starts": 1_000, "train_freq": 2, "target_update": 1_000,
                "epsilon": (1.0, 0.05, 15_000), "n_step": 3, "loss": "huber", "max_grad_norm": 10.0}
 
 
@@ -63,6 +64,8 @@ class S2Config:
         The paper's budget: the policy after this many episodes is ``success_500``.
     check_every : int
         Episodes between greedy checks on the check trials.
+    check_from : int
+        First episode of a check (earlier policies are not worth scoring).
     check_trials, eval_trials : int
         Sizes of the fixed check and evaluation sets (half of each with the box).
     seeds : int
@@ -78,7 +81,8 @@ class S2Config:
     episodes: int = 1500
     paper_episodes: int = 500
     check_every: int = 50
-    check_trials: int = 100
+    check_from: int = 300
+    check_trials: int = 80
     eval_trials: int = 250
     seeds: int = 5
     check_seed: int = 7_001
@@ -88,7 +92,8 @@ class S2Config:
 
 
 FULL = S2Config()
-QUICK = S2Config(episodes=40, paper_episodes=30, check_every=20, check_trials=6, eval_trials=10, seeds=2)
+QUICK = S2Config(episodes=40, paper_episodes=30, check_every=20, check_from=0, check_trials=6, eval_trials=10,
+                 seeds=2)
 
 
 def evaluate_policy(agent: DQN, trials: list[dict], world: dict | None = None, seed: int = 0) -> pd.DataFrame:
@@ -147,7 +152,8 @@ def train_run(width: int, seed: int, config: S2Config = FULL) -> dict:
         online.append((episode, bool(info["is_success"]), episode_return))
         if episode == config.paper_episodes:
             params_paper = agent.online.flat_params.copy()
-        if episode % config.check_every == 0 or episode == config.paper_episodes:
+        due = episode >= config.check_from and episode % config.check_every == 0
+        if due or episode == config.paper_episodes:
             score = float(evaluate_policy(agent, check_set, config.world, seed=10_000)["success"].mean())
             checks.append((episode, score))
             if score > best_score:
