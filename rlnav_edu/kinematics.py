@@ -115,6 +115,9 @@ def wheels_to_twist(v_left, v_right, track_width):
     omega : numpy.ndarray or numpy.float64
         Yaw rate [rad/s], counter-clockwise positive.
     """
+    if _all_scalars(v_left, v_right, track_width) and track_width > 0 and math.isfinite(track_width):
+        v_left, v_right = float(v_left), float(v_right)
+        return 0.5 * (v_left + v_right), (v_right - v_left) / float(track_width)
     v_left = np.asarray(v_left, dtype=float)
     v_right = np.asarray(v_right, dtype=float)
     track_width = _positive(track_width, "track_width")
@@ -144,6 +147,9 @@ def twist_to_wheels(v, omega, track_width):
     v_left, v_right : numpy.ndarray or numpy.float64
         Wheel linear speeds [m/s].
     """
+    if _all_scalars(v, omega, track_width) and track_width > 0 and math.isfinite(track_width):
+        v, half = float(v), 0.5 * float(omega) * float(track_width)
+        return v - half, v + half
     v = np.asarray(v, dtype=float)
     omega = np.asarray(omega, dtype=float)
     track_width = _positive(track_width, "track_width")
@@ -370,6 +376,15 @@ def skid_steer(pose, v_left, v_right, dt, track_width, chi=1.0, x_icr=0.0):
     numpy.ndarray, shape (broadcast shape, 3)
         The new poses, θ wrapped to (−π, π].
     """
+    if _all_scalars(v_left, v_right, chi, x_icr, dt, track_width):
+        # Plain floats, so one pose takes the same (scalar) path as diff_drive_exact.
+        if not chi >= 1.0:
+            raise ValueError(f"skid_steer: chi (ICR expansion factor) must be >= 1, got {chi}")
+        if not (math.isfinite(track_width) and track_width > 0):
+            raise ValueError(f"track_width must be a positive length in m, got {track_width!r}")
+        v_left, v_right = float(v_left), float(v_right)
+        omega = (v_right - v_left) / (float(chi) * float(track_width))
+        return _arc(pose, 0.5 * (v_left + v_right), -float(x_icr) * omega, omega, float(dt))
     chi_array = np.asarray(chi, dtype=float)
     if not np.all(chi_array >= 1.0):
         raise ValueError(f"skid_steer: chi (ICR expansion factor) must be >= 1, got {chi}")
