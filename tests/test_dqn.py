@@ -338,3 +338,24 @@ def test_cli_trains_for_a_step_budget_and_evaluates(tmp_path, monkeypatch, capsy
     assert main(["eval", "--world", "CartPole-v1", "--agent", "run/agent.npz", "--episodes", "2"]) == 0
     assert main(["train", "--world", "cliff", "--algo", "dqn", "--steps", "10"]) == 2
     assert "needs a flat Box observation space" in capsys.readouterr().err
+
+
+def test_episodes_run_with_one_blas_thread_and_restore_it():
+    import pickle
+
+    from rlnav_edu.nn.blas import BlasThreadLimit
+
+    probe = BlasThreadLimit(1)
+    if not probe.active:
+        pytest.skip("threadpoolctl not installed or no BLAS found")
+    library = probe._libraries[0]
+    before = library.get_num_threads()
+    agent = DQN(4, 2, hidden=(8,), seed=0)
+    agent.start(np.zeros(4, np.float32))
+    assert library.get_num_threads() == 1
+    agent.end(1.0, np.zeros(4, np.float32), True)
+    assert library.get_num_threads() == before
+    assert pickle.loads(pickle.dumps(agent)).steps == 1  # picklable (for process pools)
+    untouched = DQN(4, 2, hidden=(8,), seed=0, blas_threads=None)
+    untouched.start(np.zeros(4, np.float32))
+    assert library.get_num_threads() == before

@@ -327,3 +327,20 @@ def test_optimizer_state_round_trip_and_errors():
         opt.step([np.ones(2)])
     with pytest.raises(ValueError, match="missing or of the wrong shape"):
         twin.load_state_arrays({})
+
+
+def test_blas_thread_limit_sets_and_restores():
+    from rlnav_edu.nn.blas import BlasThreadLimit
+
+    limit = BlasThreadLimit(1)
+    if not limit.active:
+        pytest.skip("threadpoolctl not installed or no BLAS found")
+    library = limit._libraries[0]
+    before = library.get_num_threads()
+    with limit:
+        with limit:  # re-entrant: the inner exit keeps the limit
+            assert library.get_num_threads() == 1
+        assert library.get_num_threads() == 1
+    assert library.get_num_threads() == before
+    with pytest.raises(ValueError, match="n_threads"):
+        BlasThreadLimit(0)

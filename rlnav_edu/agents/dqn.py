@@ -37,6 +37,7 @@ import numpy as np
 from rlnav_edu.agents.base import Agent, load_npz, save_npz
 from rlnav_edu.agents.policies import argmax_random
 from rlnav_edu.agents.schedules import linear
+from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.losses import LOSSES
 from rlnav_edu.nn.network import build_network
 from rlnav_edu.nn.optim import Adam, StepLR, clip_grad_norm
@@ -185,6 +186,10 @@ class DQN(Agent):
         ``{"type": "two_stream", "goal_dim": 3, "n_beams": 104, "n_actions": 5}``).
     lr_decay : (step_size, factor), optional
         StepLR: multiply ``lr`` by ``factor`` every ``step_size`` updates (S1).
+    blas_threads : int or None, default 1
+        BLAS threads while an episode runs (from ``start`` to ``end``; restored after):
+        at these matrix sizes one thread is fastest and several are 10-20x slower on a
+        busy machine (:mod:`rlnav_edu.nn.blas`; needs ``threadpoolctl``). None: leave BLAS alone.
 
     The defaults are rl-zoo's CartPole-v1 settings (lr 2.3e-3, batch 64,
     buffer 1e5, 1000 warm-up steps, ε 1 → 0.04 over 16% of 50k steps, Huber
@@ -219,6 +224,7 @@ class DQN(Agent):
         replay_kwargs=None,
         network=None,
         lr_decay=None,
+        blas_threads=1,
     ):
         self.obs_dim = _positive_int("obs_dim", obs_dim)
         self.n_actions = _positive_int("n_actions", n_actions)
@@ -251,6 +257,8 @@ class DQN(Agent):
         self.n_step = _positive_int("n_step", n_step)
         self.replay_kwargs = dict(replay_kwargs or {})
         self.lr_decay = None if lr_decay is None else (int(lr_decay[0]), float(lr_decay[1]))
+        self.blas_threads = None if blas_threads is None else _positive_int("blas_threads", blas_threads)
+        self._blas_limit = None  # created at the first episode (holds library handles)
 
         master = np.random.default_rng(seed)
         if network is None:
@@ -360,6 +368,10 @@ class DQN(Agent):
 
     # ------------------------------------------------------------------ protocol
     def start(self, obs) -> int:
+        if self.blas_threads is not None and self._obs is None:
+            if self._blas_limit is None:
+                self._blas_limit = BlasThreadLimit(self.blas_threads)
+            self._blas_limit.__enter__()
         self._obs = np.asarray(obs, dtype=self.online.dtype)
         self._action = self._act(self._obs)
         return self._action
@@ -375,6 +387,13 @@ class DQN(Agent):
         obs = np.asarray(obs, dtype=self.online.dtype)
         self._observe(reward, obs, bool(terminated), not terminated)
         self._obs = None
+        if self._blas_limit is not None:
+            self._blas_limit.__exit__(None, None, None)
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_blas_limit"] = None  # ctypes handles do not pickle; rebuilt at the next start
+        return state
 
     def _reset_episode_stats(self):
         self._loss_sum = self._q_sum = 0.0
@@ -417,6 +436,7 @@ class DQN(Agent):
             "replay_kwargs": self.replay_kwargs,
             "network": self.network_config,
             "lr_decay": None if self.lr_decay is None else list(self.lr_decay),
+            "blas_threads": self.blas_threads,
         }
 
     def save(self, path: str | os.PathLike) -> Path:
