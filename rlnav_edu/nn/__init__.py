@@ -3,6 +3,7 @@
 Nothing here needs torch; tests compare against it where it is installed.
 """
 
+from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.gradcheck import grad_check, numerical_gradient, relative_error
 from rlnav_edu.nn.layers import (
     Conv1d,
@@ -27,6 +28,7 @@ __all__ = [
     "MLP",
     "SGD",
     "Adam",
+    "BlasThreadLimit",
     "Conv1d",
     "DuelingHead",
     "Flatten",
