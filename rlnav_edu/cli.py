@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import sys
 import time
 from pathlib import Path
@@ -348,6 +349,71 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+# ================================================================ reproduce (seed systems)
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Run a seed system's experiment (``rlnav_edu.papers``), or regenerate the docs table."""
+    if args.table:
+        if args.system is not None:
+            raise CommandError(f"--table regenerates the table only; drop the system {args.system!r} "
+                               "(run it first with --out docs/papers/<system>)")
+        from rlnav_edu.papers.report import update_table
+
+        docs = Path(args.docs)
+        path = _checked(update_table, docs / "papers", docs / "papers.md")
+        print(f"wrote {path}")
+        return 0
+    if args.system is None:
+        raise CommandError("expected a seed system id (e.g. s4) or --table")
+    import inspect
+    from concurrent.futures import ProcessPoolExecutor
+
+    from rlnav_edu.papers import get_system
+
+    module = _checked(get_system, args.system)
+    out = _out_dir(args.out, f"reproduce-{_slug(args.system)}{'-quick' if args.quick else ''}")
+    options = {"quick": args.quick, "seeds": args.seeds}
+    if "progress" in inspect.signature(module.run).parameters:
+        options["progress"] = None  # a tqdm bar over runs when stderr is a terminal
+    workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as executor:
+            report = module.run(executor=executor, **options)
+    else:
+        report = module.run(**options)
+    written = report.write(out)
+    import matplotlib.pyplot as plt
+
+    for figure in report.figures.values():
+        plt.close(figure)
+    from rlnav_edu.papers.report import render_table
+
+    print(render_table(report.summary))
+    print(f"wrote {out}/{{{','.join(written)}}}")
+    return 0
+
+
+def _add_reproduce_parser(commands) -> None:
+    reproduce = commands.add_parser(
+        "reproduce", help="rebuild a seed paper's experiment, or regenerate docs/papers.md",
+        description="Run a seed system's experiment (e.g. s4) and write results.csv, summary.csv, "
+                    "summary.json and PNG figures to --out; or, with --table, regenerate the table of "
+                    "docs/papers.md from docs/papers/*/summary.json.")
+    reproduce.add_argument("system", nargs="?", default=None, help="seed system id, e.g. s4")
+    reproduce.add_argument("--quick", action="store_true",
+                           help="the minutes-long version (checks, not numbers)")
+    reproduce.add_argument("--seeds", type=_positive, default=None,
+                           help="number of seeds (default: the system's)")
+    reproduce.add_argument("--out", default=None, metavar="DIR",
+                           help="output folder (default runs/reproduce-<system>/)")
+    reproduce.add_argument("--workers", type=_positive, default=None,
+                           help="processes to spread the runs over (default min(2, CPU count))")
+    reproduce.add_argument("--table", action="store_true",
+                           help="regenerate the table in <docs>/papers.md from <docs>/papers/*/summary.json")
+    reproduce.add_argument("--docs", default="docs", metavar="DIR",
+                           help="docs folder for --table (default docs)")
+    reproduce.set_defaults(handler=cmd_reproduce)
+
+
 # ================================================================ parser
 def _add_agent_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("algorithm options (unset: the algorithm's default)")
@@ -427,6 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seeds", type=_positive, default=10, help="number of seeds (default 10)")
     demo.add_argument("--episodes", type=_positive, default=500, help="episodes per run (default 500)")
     demo.set_defaults(handler=cmd_demo)
+    _add_reproduce_parser(commands)
     return parser
 
 
