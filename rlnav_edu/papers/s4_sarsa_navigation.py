@@ -10,13 +10,14 @@ claims SARSA is "better" -- without a number. This module measures the claim:
   episode, evaluation on the fixed 100 held-out pairs;
 * **tabular** (``tabular-sarsa``, ``tabular-q``): :class:`~rlnav_edu.agents.tabular.Sarsa`
   and :class:`~rlnav_edu.agents.tabular.QLearning` on
-  :class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation` (4 LiDAR sectors x 3
-  range bins x 8 bearing bins x 3 distance bins = 1944 states);
+  :class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation` (3 LiDAR sectors of 60°
+  over the front half-plane x 3 range bins x 8 bearing bins x 3 distance bins = 648
+  states; the ablation ``tabular-sarsa-4sectors`` runs the issue's plain reference
+  state, 4 sectors of 90° around the robot, 1944 states);
 * **linear** (``linear-sarsa``, ``linear-q``): :class:`~rlnav_edu.agents.linear.LinearSarsa`
-  and :class:`~rlnav_edu.agents.linear.LinearQLearning` on a tile coding
-  (:class:`~rlnav_edu.features.TileCoder`) of
-  :class:`~rlnav_edu.worlds.wrappers.SectorNavObservation` (sector minima, goal
-  distance, sin/cos of the bearing);
+  and :class:`~rlnav_edu.agents.linear.LinearQLearning` on grouped tile codings
+  (:class:`SectorTiles`) of :class:`~rlnav_edu.worlds.wrappers.SectorNavObservation`
+  (4 sector minima, goal distance, sin/cos of the bearing);
 * **paired seeds**: seed ``k`` builds the agent and seeds the world of every setting,
   so SARSA and Q-learning see the same first episodes;
 * **metrics** (one value per seed, then the mean and 95% Student-t CI across seeds):
@@ -53,9 +54,9 @@ from rlnav_edu.papers.report import Report, load_summary, summary_row
 from rlnav_edu.worlds.rooms import SquareRoom
 from rlnav_edu.worlds.wrappers import QuantizedNavObservation, SectorNavObservation
 
-__all__ = ["FULL", "METRICS", "QUICK", "SETTINGS", "SYSTEM", "S4Config", "SectorTiles", "committed_dir",
-           "evaluate_pairs", "load_committed", "make_agent", "make_env", "make_figures", "run", "run_one",
-           "summarize"]
+__all__ = ["ABLATIONS", "FULL", "METRICS", "QUICK", "SETTINGS", "SYSTEM", "S4Config", "SectorTiles",
+           "committed_dir", "evaluate_pairs", "load_committed", "make_agent", "make_env", "make_figures",
+           "run", "run_one", "summarize"]
 
 SYSTEM = "s4"
 #: setting -> (representation, algorithm name of the agent)
@@ -65,9 +66,13 @@ SETTINGS: dict[str, tuple[str, str]] = {
     "linear-sarsa": ("linear", "linear-sarsa"),
     "linear-q": ("linear", "linear-q"),
 }
+#: Extra settings of the full run: tabular SARSA on the plain reference state of the issue
+#: (4 sectors around the robot, :attr:`S4Config.reference_quantizer`), beside ours.
+ABLATIONS: dict[str, tuple[str, str]] = {"tabular-sarsa-4sectors": ("tabular", "sarsa")}
+_ALL_SETTINGS = {**SETTINGS, **ABLATIONS}
 METRICS = ("success_greedy", "success_eps05", "collision_eval", "collision_online", "path_length")
 _AGENTS = {"tabular-sarsa": Sarsa, "tabular-q": QLearning, "linear-sarsa": LinearSarsa,
-           "linear-q": LinearQLearning}
+           "linear-q": LinearQLearning, "tabular-sarsa-4sectors": Sarsa}
 
 
 @dataclass(frozen=True)
@@ -94,7 +99,15 @@ class S4Config:
         :class:`SectorTiles`: tilings per group, tiles around the bearing circle, tiles
         per other dimension.
     quantizer : dict
-        Keywords of :class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation`.
+        Keywords of :class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation`: 3 sectors of
+        60° over the front half-plane (every ``"tb3"`` command drives forward, so only what
+        is ahead or beside can be hit) x 3 range bins x 8 bearing bins x 3 distance bins
+        = 648 states.
+    reference_quantizer : dict
+        The issue's plain reference state (4 sectors of 90° around the robot, 1944
+        states), run as the ablation ``tabular-sarsa-4sectors``.
+    ablations : tuple of str
+        Settings of :data:`ABLATIONS` to run as well.
     sectors : dict
         Keywords of :class:`~rlnav_edu.worlds.wrappers.SectorNavObservation`.
     room : dict
@@ -117,22 +130,27 @@ class S4Config:
     tilings: int = 8
     bearing_tiles: int = 8
     tiles: int = 4
-    quantizer: dict = field(default_factory=lambda: {"n_sectors": 4, "range_edges": (0.3, 0.6),
-                                                     "n_bearing_bins": 8, "distance_edges": (0.5, 1.5)})
+    quantizer: dict = field(default_factory=lambda: {"n_sectors": 3, "fov": math.pi,
+                                                     "range_edges": (0.3, 0.6), "n_bearing_bins": 8,
+                                                     "distance_edges": (0.5, 1.5)})
+    reference_quantizer: dict = field(default_factory=lambda: {"n_sectors": 4, "range_edges": (0.3, 0.6),
+                                                               "n_bearing_bins": 8,
+                                                               "distance_edges": (0.5, 1.5)})
+    ablations: tuple = tuple(ABLATIONS)
     sectors: dict = field(default_factory=lambda: {"n_sectors": 4, "range_cap": 1.0})
     room: dict = field(default_factory=lambda: {"obstacles": "boxes", "progress": 1.0})
     n_paths: int = 12
     curve_bin: int = 50
 
     def episodes(self, setting: str) -> int:
-        return self.tabular_episodes if SETTINGS[setting][0] == "tabular" else self.linear_episodes
+        return self.tabular_episodes if _ALL_SETTINGS[setting][0] == "tabular" else self.linear_episodes
 
 
 #: The full experiment (what ``docs/papers/s4`` reports).
 FULL = S4Config()
 #: The quick version: everything runs, the numbers mean little.
 QUICK = replace(FULL, seeds=2, tabular_episodes=300, linear_episodes=300, n_pairs=16, n_paths=4,
-                curve_bin=10)
+                curve_bin=10, ablations=())
 
 
 # ==================================================================== features
@@ -213,7 +231,9 @@ class SectorTiles(FeatureMap):
 def make_env(setting: str, config: S4Config = FULL):
     """The world of ``setting`` seen through its learner's input wrapper."""
     room = SquareRoom(**config.room)
-    if SETTINGS[setting][0] == "tabular":
+    if setting in ABLATIONS:
+        return QuantizedNavObservation(room, **config.reference_quantizer)
+    if _ALL_SETTINGS[setting][0] == "tabular":
         return QuantizedNavObservation(room, **config.quantizer)
     return SectorNavObservation(room, **config.sectors)
 
@@ -221,7 +241,7 @@ def make_env(setting: str, config: S4Config = FULL):
 def make_agent(setting: str, env, seed: int, config: S4Config = FULL):
     """The agent of ``setting`` for ``env`` (from :func:`make_env`), seeded with ``seed``."""
     cls = _AGENTS[setting]
-    if SETTINGS[setting][0] == "tabular":
+    if _ALL_SETTINGS[setting][0] == "tabular":
         return cls(env.observation_space.n, env.action_space.n, alpha=config.alpha, gamma=config.gamma,
                    epsilon=config.epsilon, seed=seed)
     features = SectorTiles(env.observation_space.shape[0] - 3, n_tilings=config.tilings,
@@ -309,7 +329,7 @@ def run_one(setting: str, seed: int, config: S4Config = FULL) -> dict[str, Any]:
         paths.extend(recorded)
     env.close()
     results = pd.concat(parts, ignore_index=True)
-    algo = SETTINGS[setting][1]
+    algo = _ALL_SETTINGS[setting][1]
     for position, (column, value) in enumerate((("system", SYSTEM), ("setting", setting), ("algo", algo),
                                                 ("seed", seed))):
         results.insert(position, column, value)
@@ -336,7 +356,7 @@ def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     numbers, so ``paper`` is empty everywhere.
     """
     rows = []
-    for setting in SETTINGS:
+    for setting in _ALL_SETTINGS:
         mine = results[results["setting"] == setting]
         if mine.empty:
             continue
@@ -508,7 +528,7 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
     """
     config = config if config is not None else (QUICK if quick else FULL)
     seed_list = _seeds(seeds, config)
-    jobs = [(setting, seed) for setting in SETTINGS for seed in seed_list]
+    jobs = [(setting, seed) for setting in [*SETTINGS, *config.ablations] for seed in seed_list]
     bar = _bar(len(jobs), progress)
     outputs: dict[tuple[str, int], dict] = {}
     started = time.perf_counter()
