@@ -181,8 +181,8 @@ class DockingWorld(gym.Env):
     * derived from that tag estimate: the docking point in the robot frame
       ``(x_d, y_d) / D`` (clipped to [-1, 1]), its distance ``2 min(ρ, D)/D - 1``
       and the heading error ``e / π`` with ``e = wrap(ψ + π)`` (0 when facing the tag);
-    * ``n_beams`` LiDAR ranges (360°, beam 0 backwards as in
-      :func:`rlnav_edu.lidar.beam_angles`), ``[0.12, lidar_range]`` m scaled to [-1, 1],
+    * ``n_beams`` (default 24) LiDAR ranges (360°, beam 0 backwards as in
+      :func:`rlnav_edu.lidar.beam_angles`), ``[0.12, lidar_range]`` m (default 1.5 m) scaled to [-1, 1],
       exact ray-rectangle intersections with the walls and the box.
 
     ## Starting State
@@ -199,8 +199,8 @@ class DockingWorld(gym.Env):
 
     ## Rewards
     :class:`DockingReward`: +10 docked, -10 collision, else the change of a
-    potential (distance to the dock, lateral offset from the approach line,
-    heading error near the dock) minus 0.01 per step.
+    potential (distance to the dock, heading error near the dock, optionally the
+    lateral offset from the approach line) minus 0.01 per step.
 
     ## Episode End
     * Termination: docked (within ``position_tolerance`` = 0.1 m and
