@@ -191,6 +191,7 @@ class Linear(Layer):
         self.grad_W = np.zeros_like(self.W)
         self.grad_b = np.zeros_like(self.b)
         self._x = None
+        self._ones = np.ones(0, dtype=dtype)  # sums over the batch as one BLAS call
 
     def forward(self, x):
         self._x = x
@@ -202,9 +203,11 @@ class Linear(Layer):
     def backward(self, grad_out, input_grad=True):
         r"""Write ``grad_W``, ``grad_b``; return :math:`\partial L/\partial x` (or None)."""
         x = self._x
-        np.dot(x.T, grad_out, out=self.grad_W)
-        np.sum(grad_out, axis=0, out=self.grad_b)
-        return np.dot(grad_out, self.W.T) if input_grad else None
+        np.dot(x.T, grad_out, out=self.grad_W)  # x^T G
+        if self._ones.shape[0] != grad_out.shape[0] or self._ones.dtype != grad_out.dtype:
+            self._ones = np.ones(grad_out.shape[0], dtype=grad_out.dtype)
+        np.dot(self._ones, grad_out, out=self.grad_b)  # sum_n G_n (faster than np.sum here)
+        return np.dot(grad_out, self.W.T) if input_grad else None  # G W^T
 
 
 # --------------------------------------------------------------------------- ReLU

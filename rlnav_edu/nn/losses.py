@@ -44,10 +44,11 @@ def mse_loss(pred, target, weights=None):
     """
     pred, target, weights = _check(pred, target, weights)
     diff = pred - target
-    scale = 2.0 / diff.size
+    flat = diff.reshape(-1)
     if weights is None:
-        return np.mean(diff * diff), diff * scale
-    return np.mean(weights * diff * diff), (weights * diff) * scale
+        return np.dot(flat, flat) / diff.size, diff * (2.0 / diff.size)
+    weighted = weights * diff
+    return np.dot(weighted.reshape(-1), flat) / diff.size, weighted * (2.0 / diff.size)
 
 
 def huber_loss(pred, target, delta=1.0, weights=None):
@@ -81,15 +82,15 @@ def huber_loss(pred, target, delta=1.0, weights=None):
     pred, target, weights = _check(pred, target, weights)
     diff = pred - target
     abs_diff = np.abs(diff)
-    quadratic = np.minimum(abs_diff, delta)
-    # 0.5 q^2 + delta (|d| - q): equals 0.5 d^2 inside, delta (|d| - delta/2) outside.
-    elementwise = 0.5 * quadratic * quadratic + delta * (abs_diff - quadratic)
-    grad = np.clip(diff, -delta, delta)
+    clipped = np.minimum(abs_diff, delta)  # min(|d|, delta)
+    # l(d) = clipped * (|d| - clipped / 2): d^2 / 2 inside, delta (|d| - delta / 2) outside
+    grad = np.copysign(clipped, diff)  # = clip(d, -delta, delta)
     grad *= 1.0 / diff.size
+    linear_part = (abs_diff - 0.5 * clipped).reshape(-1)
     if weights is None:
-        return np.mean(elementwise), grad
+        return np.dot(clipped.reshape(-1), linear_part) / diff.size, grad
     grad *= weights
-    return np.mean(weights * elementwise), grad
+    return np.dot((weights * clipped).reshape(-1), linear_part) / diff.size, grad
 
 
 LOSSES = {"huber": huber_loss, "mse": mse_loss}
