@@ -213,6 +213,10 @@ def test_algo_names_and_errors():
         DQN(4, 2, batch_size=0)
     with pytest.raises(ValueError, match="epsilon must be"):
         DQN(4, 2, epsilon=(1.0, 0.1))
+    with pytest.raises(ValueError, match="outputs \\(3,\\) values, expected 2"):
+        DQN(4, 2, network={"type": "mlp", "sizes": [4, 8, 3]})
+    with pytest.raises(ValueError, match="does not take observations of size 4"):
+        DQN(4, 2, network={"type": "mlp", "sizes": [5, 8, 2]})
 
 
 def test_two_stream_network_option():

@@ -265,6 +265,14 @@ class DQN(Agent):
             sizes = [self.obs_dim, *self.hidden, self.n_actions]
             network = {"type": "mlp", "sizes": sizes, "dueling": self.dueling, **DEFAULT_INIT}
         self.online = build_network(network, seed=master.integers(2**63))
+        try:
+            out_shape = self.online.predict(np.zeros((1, self.obs_dim), self.online.dtype)).shape
+        except ValueError as error:
+            raise ValueError(f"DQN: the network does not take observations of size {obs_dim}: "
+                             f"{error}") from None
+        if out_shape != (1, self.n_actions):
+            raise ValueError(f"DQN: the network outputs {out_shape[1:]} values, expected "
+                             f"{self.n_actions} actions")
         self.network_config = dict(self.online.config)
         self.target = self.online.clone()
         self.rng = master  # exploration and replay sampling continue the same stream
