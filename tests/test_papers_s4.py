@@ -143,6 +143,32 @@ def test_the_quantiser_sees_a_hand_placed_robot_in_the_expected_bins():
     assert sectors == (1, 1, 2, 1) and bearing == 2 and distance == 2
 
 
+@pytest.mark.parametrize("quantizer", [s4.FULL.quantizer, s4.FULL.reference_quantizer])
+def test_lean_quantiser_is_the_wrapper_bit_for_bit(quantizer):
+    lean = s4.LeanQuantizedObservation(SquareRoom("boxes"), **quantizer)
+    plain = QuantizedNavObservation(SquareRoom("boxes"), **quantizer)
+    assert lean.observation_space == plain.observation_space
+    rng = np.random.default_rng(7)
+    world = lean.unwrapped
+    obs, _ = world.reset(seed=7)
+    observations = [obs]
+    for _ in range(600):
+        obs, _, terminated, truncated, _ = world.step(int(rng.integers(5)))
+        observations.append(obs)
+        if terminated or truncated:
+            observations.append(world.reset()[0])
+    observations += list(rng.uniform(-1, 1, (300, 27)).astype(np.float32))
+    # ranges exactly on the bin edges (0.3 m, 0.6 m) and the distance exactly on 0.5 m, 1.5 m
+    n, cap = 24, world.distance_cap
+    for edge in (0.3, 0.6):
+        for distance in (0.5, 1.5):
+            o = np.ones(27, dtype=np.float32)
+            o[:n] = 2 * (edge - 0.12) / (3.5 - 0.12) - 1
+            o[n], o[n + 1], o[n + 2] = 2 * distance / cap - 1, 0.0, 1.0
+            observations.append(o)
+    assert [lean.observation(o) for o in observations] == [plain.observation(o) for o in observations]
+
+
 # ================================================================ the experiment
 TINY = replace(s4.QUICK, seeds=2, tabular_episodes=6, linear_episodes=6, n_pairs=3, n_paths=1, curve_bin=3)
 

@@ -52,11 +52,12 @@ from rlnav_edu.experiments import train
 from rlnav_edu.features import FeatureMap, TileCoder
 from rlnav_edu.papers.report import Report, load_summary, summary_row
 from rlnav_edu.worlds.rooms import SquareRoom
-from rlnav_edu.worlds.wrappers import QuantizedNavObservation, SectorNavObservation
+from rlnav_edu.worlds.wrappers import TWO_PI, QuantizedNavObservation, SectorNavObservation
 
-__all__ = ["ABLATIONS", "FULL", "METRICS", "QUICK", "SETTINGS", "SYSTEM", "S4Config", "SectorTiles",
-           "committed_dir", "evaluate_pairs", "load_committed", "make_agent", "make_env", "make_figures",
-           "run", "run_one", "summarize"]
+__all__ = ["ABLATIONS", "FULL", "METRICS", "QUICK", "SETTINGS", "SYSTEM", "LeanQuantizedObservation",
+           "S4Config", "SectorTiles", "committed_dir", "evaluate_pairs", "load_committed", "make_agent",
+           "make_env", "make_figures", "paired_differences", "per_seed_metrics", "run", "run_one",
+           "summarize"]
 
 SYSTEM = "s4"
 #: setting -> (representation, algorithm name of the agent)
@@ -227,14 +228,49 @@ class SectorTiles(FeatureMap):
                 "other_tiles": self.other_tiles, "front": list(self.front)}
 
 
+class LeanQuantizedObservation(QuantizedNavObservation):
+    """:class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation` with a plain-Python fast path.
+
+    The same state as the parent for every observation, bit for bit (the same
+    float64 arithmetic on the same values, the same "edges <= value" counts and the
+    same mixed-radix index), computed with Python scalars instead of small numpy
+    calls: about 4 µs per observation instead of about 20, which matters when the
+    environment step itself takes a few tens of µs.
+    """
+
+    def __init__(self, env, **kwargs) -> None:
+        super().__init__(env, **kwargs)
+        reducer = self.reducer
+        self._sector_beams = [sorted(set(int(i) for i in row)) for row in reducer._members]
+        self._min_range, self._scale = reducer.min_range, reducer._range_scale
+        self._cap, self._n = reducer.distance_cap, reducer.n_beams
+        self._range_edges = [float(e) for e in self.range_edges]
+        self._distance_edges = [float(e) for e in self.distance_edges]
+        self._width = TWO_PI / self.n_bearing_bins
+
+    def observation(self, observation) -> int:
+        o = observation.tolist()
+        low, scale, edges = self._min_range, self._scale, self._range_edges
+        state = 0
+        for beams in self._sector_beams:
+            nearest = low + (min([o[i] for i in beams]) + 1.0) * scale
+            state = state * self.n_range_bins + sum(1 for e in edges if e <= nearest)
+        n = self._n
+        bearing = math.atan2(o[n + 1], o[n + 2])
+        bearing_bin = int(((bearing + 0.5 * self._width) % TWO_PI) // self._width) % self.n_bearing_bins
+        distance = 0.5 * (o[n] + 1.0) * self._cap
+        distance_bin = sum(1 for e in self._distance_edges if e <= distance)
+        return (state * self.n_bearing_bins + bearing_bin) * self.n_distance_bins + distance_bin
+
+
 # ==================================================================== building blocks
 def make_env(setting: str, config: S4Config = FULL):
     """The world of ``setting`` seen through its learner's input wrapper."""
     room = SquareRoom(**config.room)
     if setting in ABLATIONS:
-        return QuantizedNavObservation(room, **config.reference_quantizer)
+        return LeanQuantizedObservation(room, **config.reference_quantizer)
     if _ALL_SETTINGS[setting][0] == "tabular":
-        return QuantizedNavObservation(room, **config.quantizer)
+        return LeanQuantizedObservation(room, **config.quantizer)
     return SectorNavObservation(room, **config.sectors)
 
 
@@ -347,40 +383,73 @@ def run_one(setting: str, seed: int, config: S4Config = FULL) -> dict[str, Any]:
 
 
 # ==================================================================== summary
+def per_seed_metrics(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
+    """Every metric of :data:`METRICS` for each (setting, seed): index ``(setting, seed)``.
+
+    ``success_*`` and ``collision_eval`` are rates over the held-out pairs,
+    ``collision_online`` the rate over the run's training episodes, ``path_length``
+    the mean distance driven [m] in the successful greedy episodes (NaN without one).
+    """
+    greedy = results[results["policy"] == "greedy"]
+    explore = results[results["policy"] == "eps05"]
+    keys = ["setting", "seed"]
+    done = greedy[greedy["success"].astype(bool)]
+    frame = pd.DataFrame({
+        "success_greedy": greedy.groupby(keys)["success"].mean(),
+        "success_eps05": explore.groupby(keys)["success"].mean(),
+        "collision_eval": greedy.groupby(keys)["collision"].mean(),
+    })
+    frame["collision_online"] = runs.set_index(keys)["collision_online"]
+    frame["path_length"] = done.groupby(keys)["path_length"].mean()
+    frame["n_eval"] = greedy.groupby(keys).size()
+    frame["wall_s"] = runs.set_index(keys)["wall_s"]
+    return frame.astype(float)
+
+
 def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     """The headline rows (columns of :data:`rlnav_edu.papers.report.SUMMARY_COLUMNS`).
 
-    Each metric is first computed per seed, then averaged with a 95% t interval
-    across seeds (:func:`rlnav_edu.papers.report.summary_row`). ``wall_s`` is the
-    compute time of the setting's runs, summed over seeds [s]. The paper gives no
-    numbers, so ``paper`` is empty everywhere.
+    Each metric is first computed per seed (:func:`per_seed_metrics`), then averaged
+    with a 95% t interval across seeds (:func:`rlnav_edu.papers.report.summary_row`).
+    ``wall_s`` is the compute time of the setting's runs, summed over seeds [s]. The
+    paper gives no numbers, so ``paper`` is empty everywhere.
     """
+    table = per_seed_metrics(results, runs)
     rows = []
     for setting in _ALL_SETTINGS:
-        mine = results[results["setting"] == setting]
-        if mine.empty:
+        if setting not in table.index.get_level_values("setting"):
             continue
-        seeds = sorted(mine["seed"].unique())
-        greedy = mine[mine["policy"] == "greedy"].groupby("seed")
-        explore = mine[mine["policy"] == "eps05"].groupby("seed")
-        run_rows = runs[runs["setting"] == setting].set_index("seed").loc[seeds]
-        n_eval = int(greedy.size().iloc[0])
-        wall = float(run_rows["wall_s"].sum())
-
-        def path(group):
-            done = group[group["success"]]
-            return float(done["path_length"].mean()) if len(done) else math.nan
-
-        per_seed = {
-            "success_greedy": greedy["success"].mean().loc[seeds],
-            "success_eps05": explore["success"].mean().loc[seeds],
-            "collision_eval": greedy["collision"].mean().loc[seeds],
-            "collision_online": run_rows["collision_online"],
-            "path_length": greedy.apply(path, include_groups=False).loc[seeds],
-        }
+        mine = table.loc[setting]
         for metric in METRICS:
-            rows.append(summary_row(SYSTEM, setting, metric, per_seed[metric].to_numpy(dtype=float),
-                                    n_eval=n_eval, wall_s=wall))
+            rows.append(summary_row(SYSTEM, setting, metric, mine[metric].to_numpy(),
+                                    n_eval=int(mine["n_eval"].iloc[0]), wall_s=float(mine["wall_s"].sum())))
+    return pd.DataFrame(rows)
+
+
+def paired_differences(results: pd.DataFrame, runs: pd.DataFrame,
+                       pairs=(("tabular-sarsa", "tabular-q"), ("linear-sarsa", "linear-q"))) -> pd.DataFrame:
+    """SARSA minus Q-learning, seed by seed (the seeds are paired), with a 95% t interval.
+
+    Returns one row per (comparison, metric): ``comparison, metric, mean, ci_low,
+    ci_high, n_seeds, a_higher`` (seeds where the first setting's value is larger).
+    An interval that contains 0 says the seeds cannot tell the two apart.
+    """
+    from rlnav_edu.stats import mean_ci
+
+    table = per_seed_metrics(results, runs)
+    rows = []
+    for a, b in pairs:
+        present = set(table.index.get_level_values("setting"))
+        if a not in present or b not in present:
+            continue
+        left, right = table.loc[a], table.loc[b]
+        seeds = left.index.intersection(right.index)
+        for metric in METRICS:
+            difference = (left.loc[seeds, metric] - right.loc[seeds, metric]).to_numpy()
+            mean, low, high = mean_ci(difference)
+            rows.append({"comparison": f"{a} - {b}", "metric": metric, "mean": mean, "ci_low": low,
+                         "ci_high": high, "n_seeds": int(np.sum(~np.isnan(difference))),
+                         "a_higher": int(np.sum(difference > 0))})
     return pd.DataFrame(rows)
 
 
