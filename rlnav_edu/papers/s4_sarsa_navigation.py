@@ -12,8 +12,9 @@ claims SARSA is "better" -- without a number. This module measures the claim:
   and :class:`~rlnav_edu.agents.tabular.QLearning` on
   :class:`~rlnav_edu.worlds.wrappers.QuantizedNavObservation` (3 LiDAR sectors of 60°
   over the front half-plane x 3 range bins x 8 bearing bins x 3 distance bins = 648
-  states; the ablation ``tabular-sarsa-4sectors`` runs the issue's plain reference
-  state, 4 sectors of 90° around the robot, 1944 states);
+  states; the ablations ``tabular-sarsa-4sectors`` and ``tabular-sarsa-reference`` run
+  the issue's plain reference state, 4 sectors of 90° around the robot, 1944 states,
+  with our reward and with NavWorld's reward alone);
 * **linear** (``linear-sarsa``, ``linear-q``): :class:`~rlnav_edu.agents.linear.LinearSarsa`
   and :class:`~rlnav_edu.agents.linear.LinearQLearning` on grouped tile codings
   (:class:`SectorTiles`) of :class:`~rlnav_edu.worlds.wrappers.SectorNavObservation`
@@ -67,13 +68,17 @@ SETTINGS: dict[str, tuple[str, str]] = {
     "linear-sarsa": ("linear", "linear-sarsa"),
     "linear-q": ("linear", "linear-q"),
 }
-#: Extra settings of the full run: tabular SARSA on the plain reference state of the issue
-#: (4 sectors around the robot, :attr:`S4Config.reference_quantizer`), beside ours.
-ABLATIONS: dict[str, tuple[str, str]] = {"tabular-sarsa-4sectors": ("tabular", "sarsa")}
+#: Extra settings of the full run, tabular SARSA on the issue's plain reference state (4
+#: sectors around the robot, :attr:`S4Config.reference_quantizer`): with our progress reward
+#: (``-4sectors``), and with NavWorld's reward alone, no progress term (``-reference``).
+ABLATIONS: dict[str, tuple[str, str]] = {"tabular-sarsa-4sectors": ("tabular", "sarsa"),
+                                         "tabular-sarsa-reference": ("tabular", "sarsa")}
+#: Ablation -> SquareRoom keywords that override :attr:`S4Config.room`.
+_ABLATION_ROOM: dict[str, dict] = {"tabular-sarsa-4sectors": {}, "tabular-sarsa-reference": {"progress": 0.0}}
 _ALL_SETTINGS = {**SETTINGS, **ABLATIONS}
 METRICS = ("success_greedy", "success_eps05", "collision_eval", "collision_online", "path_length")
 _AGENTS = {"tabular-sarsa": Sarsa, "tabular-q": QLearning, "linear-sarsa": LinearSarsa,
-           "linear-q": LinearQLearning, "tabular-sarsa-4sectors": Sarsa}
+           "linear-q": LinearQLearning, "tabular-sarsa-4sectors": Sarsa, "tabular-sarsa-reference": Sarsa}
 
 
 @dataclass(frozen=True)
@@ -106,7 +111,8 @@ class S4Config:
         = 648 states.
     reference_quantizer : dict
         The issue's plain reference state (4 sectors of 90° around the robot, 1944
-        states), run as the ablation ``tabular-sarsa-4sectors``.
+        states), run as the ablations ``tabular-sarsa-4sectors`` (our reward) and
+        ``tabular-sarsa-reference`` (no progress term).
     ablations : tuple of str
         Settings of :data:`ABLATIONS` to run as well.
     sectors : dict
@@ -266,9 +272,10 @@ class LeanQuantizedObservation(QuantizedNavObservation):
 # ==================================================================== building blocks
 def make_env(setting: str, config: S4Config = FULL):
     """The world of ``setting`` seen through its learner's input wrapper."""
-    room = SquareRoom(**config.room)
     if setting in ABLATIONS:
+        room = SquareRoom(**{**config.room, **_ABLATION_ROOM[setting]})
         return LeanQuantizedObservation(room, **config.reference_quantizer)
+    room = SquareRoom(**config.room)
     if _ALL_SETTINGS[setting][0] == "tabular":
         return LeanQuantizedObservation(room, **config.quantizer)
     return SectorNavObservation(room, **config.sectors)
@@ -455,7 +462,8 @@ def paired_differences(results: pd.DataFrame, runs: pd.DataFrame,
 
 # ==================================================================== figures
 _COLOURS = {"tabular-sarsa": "tab:blue", "tabular-q": "tab:orange", "linear-sarsa": "tab:green",
-            "linear-q": "tab:red"}
+            "linear-q": "tab:red", "tabular-sarsa-4sectors": "tab:purple",
+            "tabular-sarsa-reference": "tab:brown"}
 
 
 def _t_band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
