@@ -50,7 +50,7 @@ DQN_ALGOS = ("dqn", "ddqn", "d3qn")
 REPLAYS = ("uniform", "collision", "prioritized")
 #: Weight initialisation of the default MLP: PyTorch's U(±1/sqrt(fan_in)) for weights and biases
 #: (what SB3 and CleanRL get). Measured on CartPole-v1 with the defaults (seeds 0-5): a greedy
-#: mean >= 475 at some 5k-step check on 6 of 6 seeds, against 3 of 6 with He / Glorot init.
+#: mean >= 475 at some 5k-step check on 5 of 6 seeds, against 3 of 6 with He / Glorot init.
 DEFAULT_INIT = {"init": "torch", "output_init": "torch"}
 
 
