@@ -17,6 +17,7 @@ from rlnav_edu.exercises.tabular import (
     check_sarsa_update,
     solution_source,
 )
+from tests.notebook_tools import execute_notebook, text_outputs
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "exercises" / "03_q_learning_and_sarsa.ipynb"
 
@@ -172,12 +173,6 @@ def test_notebook_has_one_cell_per_exercise_and_solutions_swap_in():
     assert all(not cell.get("outputs") for cell in notebook.cells if cell.cell_type == "code")
 
 
-def _execute(notebook, tmp_path):
-    nbclient = pytest.importorskip("nbclient")
-    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
-    return client.execute()
-
 
 @pytest.mark.slow
 def test_blank_notebook_fails_its_checks(tmp_path, monkeypatch):
@@ -185,7 +180,7 @@ def test_blank_notebook_fails_its_checks(tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     with pytest.raises(nbclient.exceptions.CellExecutionError) as info:
-        _execute(notebook, tmp_path)
+        execute_notebook(notebook, tmp_path)
     assert "q_learning_update is not implemented yet" in str(info.value)
 
 
@@ -194,8 +189,8 @@ def test_solved_notebook_passes(tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     cells = exercise_cells(notebook)
-    solved = _execute(with_solutions(notebook, {name: solution_source(name) for name in cells}), tmp_path)
-    outputs = "".join(output.get("text", "") + str(output.get("data", {}).get("text/plain", ""))
-                      for cell in solved.cells if cell.cell_type == "code" for output in cell.outputs)
+    solutions = {name: solution_source(name) for name in cells}
+    solved = execute_notebook(with_solutions(notebook, solutions), tmp_path)
+    outputs = text_outputs(solved)
     assert "✓ q_learning_update" in outputs and "✓ sarsa_update" in outputs
     assert "greedy path 13 steps" in outputs and "greedy path 17 steps" in outputs

@@ -12,6 +12,7 @@ from rlnav_edu.agents.dqn import double_dqn_target
 from rlnav_edu.exercises import CheckReport, ExerciseFailure, exercise_cells, with_solutions
 from rlnav_edu.exercises.dqn import SOLUTIONS, check_double_dqn_target, check_linear_backward, solution_source
 from rlnav_edu.nn.layers import linear_backward
+from tests.notebook_tools import execute_notebook, text_outputs
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "exercises" / "05_dqn_exercise.ipynb"
 
@@ -107,12 +108,6 @@ def test_notebook_has_one_cell_per_exercise():
     assert all(not cell.get("outputs") for cell in notebook.cells if cell.cell_type == "code")
 
 
-def _execute(notebook, tmp_path):
-    nbclient = pytest.importorskip("nbclient")
-    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
-    return client.execute()
-
 
 @pytest.mark.slow
 def test_blank_notebook_fails_and_solved_notebook_passes(tmp_path, monkeypatch):
@@ -120,11 +115,11 @@ def test_blank_notebook_fails_and_solved_notebook_passes(tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     with pytest.raises(nbclient.exceptions.CellExecutionError) as info:
-        _execute(notebook, tmp_path)
+        execute_notebook(notebook, tmp_path)
     assert "double_dqn_target is not implemented yet" in str(info.value)
     cells = exercise_cells(notebook)
-    solved = _execute(with_solutions(notebook, {name: solution_source(name) for name in cells}), tmp_path)
-    outputs = "".join(output.get("text", "") + str(output.get("data", {}).get("text/plain", ""))
-                      for cell in solved.cells if cell.cell_type == "code" for output in cell.outputs)
+    solutions = {name: solution_source(name) for name in cells}
+    solved = execute_notebook(with_solutions(notebook, solutions), tmp_path)
+    outputs = text_outputs(solved)
     assert "✓ double_dqn_target" in outputs and "✓ linear_backward" in outputs
     assert outputs.count(" ok") == 3 and "WRONG" not in outputs

@@ -11,6 +11,7 @@ import pytest
 from rlnav_edu.agents.linear import linear_sarsa_update
 from rlnav_edu.exercises import EXERCISE_KEY, ExerciseFailure, exercise_cells, with_solutions
 from rlnav_edu.exercises.linear import MISTAKES, SOLUTIONS, check_linear_sarsa_update, solution_source
+from tests.notebook_tools import execute_notebook, text_outputs
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "exercises" / "04_linear_sarsa_exercise.ipynb"
 
@@ -90,19 +91,13 @@ def test_notebook_has_the_exercise_cell_and_no_outputs():
     assert all(not c.get("outputs") for c in notebook.cells if c.cell_type == "code")
 
 
-def _execute(notebook, tmp_path):
-    nbclient = pytest.importorskip("nbclient")
-    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
-    return client.execute()
-
 
 @pytest.mark.slow
 def test_blank_notebook_fails_its_check(tmp_path, monkeypatch):
     nbclient = pytest.importorskip("nbclient")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     with pytest.raises(nbclient.exceptions.CellExecutionError) as info:
-        _execute(nbformat.read(NOTEBOOK, as_version=4), tmp_path)
+        execute_notebook(nbformat.read(NOTEBOOK, as_version=4), tmp_path)
     assert "linear_sarsa_update is not implemented yet" in str(info.value)
 
 
@@ -111,7 +106,6 @@ def test_solved_notebook_passes_and_learns(tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     solutions = {"linear_sarsa_update": solution_source("linear_sarsa_update")}
-    solved = _execute(with_solutions(notebook, solutions), tmp_path)
-    outputs = "".join(output.get("text", "") + str(output.get("data", {}).get("text/plain", ""))
-                      for cell in solved.cells if cell.cell_type == "code" for output in cell.outputs)
+    solved = execute_notebook(with_solutions(notebook, solutions), tmp_path)
+    outputs = text_outputs(solved)
     assert "✓ linear_sarsa_update" in outputs and "mean of the last 10" in outputs

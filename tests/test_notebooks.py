@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from tests.notebook_tools import execute_notebook
+
 nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 LESSONS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
@@ -37,7 +38,4 @@ def test_lesson_imports_only_the_package_and_its_dependencies(path):
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
 def test_lesson_runs_headless(path, tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
-    notebook = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(notebook, timeout=300, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
-    client.execute()
+    execute_notebook(nbformat.read(path, as_version=4), tmp_path)
