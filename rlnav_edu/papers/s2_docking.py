@@ -78,7 +78,7 @@ class S2Config:
         Keyword arguments of :class:`DQN` beside ``hidden`` and ``seed``.
     """
 
-    episodes: int = 1500
+    episodes: int = 2000
     paper_episodes: int = 500
     check_every: int = 50
     check_from: int = 300
@@ -124,8 +124,10 @@ def train_run(width: int, seed: int, config: S2Config = FULL) -> dict:
     Module-level so process pools and Dask can ship it. Returns a dict with
     ``results`` (evaluation rows of both policies), ``checks`` (episode, check
     success), ``train`` (per-episode online success and return), ``train_s`` (the
-    seconds spent training, checks excluded) and ``best_episode``.
+    seconds spent training, checks excluded), ``run_s`` (the whole run: training,
+    checks and evaluation) and ``best_episode``.
     """
+    run_started = time.perf_counter()
     env = DockingWorld(**config.world)
     agent = DQN(env.observation_space.shape[0], env.action_space.n, hidden=(width, width), seed=seed,
                 **config.agent)
@@ -175,7 +177,8 @@ def train_run(width: int, seed: int, config: S2Config = FULL) -> dict:
     results.insert(3, "seed", seed)
     results.insert(4, "width", width)
     return {"width": width, "seed": seed, "results": results, "checks": checks, "online": online,
-            "train_s": train_s, "best_episode": best_episode, "best_check": best_score}
+            "train_s": train_s, "run_s": time.perf_counter() - run_started, "best_episode": best_episode,
+            "best_check": best_score}
 
 
 def _trial_kwargs(config: S2Config) -> dict:
@@ -214,24 +217,24 @@ def run(*, quick: bool = False, seeds=None, executor=None, config: S2Config | No
     """
     config = config or (QUICK if quick else FULL)
     seed_list = _seed_list(seeds, config)
-    started = time.perf_counter()
     jobs = [(width, seed) for width in WIDTHS for seed in seed_list]
     if executor is None:
         runs = [train_run(width, seed, config) for width, seed in jobs]
     else:
         futures = [executor.submit(train_run, width, seed, config) for width, seed in jobs]
         runs = [future.result() for future in futures]
-    wall_s = time.perf_counter() - started
     results = pd.concat([r["results"] for r in runs], ignore_index=True)
-    summary = pd.DataFrame(_summary_rows(runs, results, config, wall_s))
+    summary = pd.DataFrame(_summary_rows(runs, results, config))
     figures = _figures(runs, summary, config)
     return Report(system=SYSTEM, results=results, summary=summary, figures=figures)
 
 
-def _summary_rows(runs, results: pd.DataFrame, config: S2Config, wall_s: float) -> list[dict]:
+def _summary_rows(runs, results: pd.DataFrame, config: S2Config) -> list[dict]:
+    """Five rows per width; ``wall_s`` is the compute time of that width's runs summed over seeds."""
     rows = []
     for width in WIDTHS:
         setting = f"width-{width}"
+        wall_s = float(sum(r["run_s"] for r in runs if r["width"] == width))
         mine = results[results["width"] == width]
         seeds = sorted(mine["seed"].unique())
 
@@ -316,7 +319,7 @@ def plot_width_sweep(summary: pd.DataFrame, paper: dict, ax=None):
     ax.set_xticks(x, [f"width {w}" for w in widths])
     ax.set_ylabel("success rate (250 evaluation trials)")
     ax.set_ylim(0, 1.05)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     return ax
 
 
