@@ -125,7 +125,7 @@ class S4Config:
         Training episodes per point of the learning curves.
     """
 
-    seeds: int = 5
+    seeds: int = 10
     tabular_episodes: int = 3000
     linear_episodes: int = 3000
     n_pairs: int = 100
