@@ -169,6 +169,69 @@ def test_lean_quantiser_is_the_wrapper_bit_for_bit(quantizer):
     assert [lean.observation(o) for o in observations] == [plain.observation(o) for o in observations]
 
 
+@pytest.mark.parametrize("obstacles", ["none", "random"])
+def test_other_layouts_pass_gymnasiums_checks(obstacles):
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(SquareRoom(obstacles, layout_seed=3), skip_render_check=True)
+
+
+def test_sector_tiles_are_distinct_indices_that_wrap_around_the_bearing():
+    tiles = s4.SectorTiles()
+    assert tiles.n_tilings == 8 * 6
+    rng = np.random.default_rng(0)
+    for x in rng.uniform(-1, 1, (50, 7)):
+        phi = tiles(x)
+        assert phi.shape == (48,) and len(set(phi.tolist())) == 48
+        assert phi.min() >= 0 and phi.max() < tiles.n_features
+    base = np.array([0.2, -0.5, 0.1, 0.9, 0.0, 0.0, -1.0])  # bearing exactly π
+    just_below = base.copy()
+    just_below[5] = -1e-9                                  # bearing just above -π: the same place
+    assert set(tiles(base)) == set(tiles(just_below))
+    nudged = base.copy()
+    nudged[1] += 0.02                                       # a small change of one sector moves few tiles
+    assert len(set(tiles(base)) & set(tiles(nudged))) >= 40
+    with pytest.raises(ValueError, match="7 values"):
+        tiles(np.zeros(6))
+
+
+def test_per_seed_metrics_and_paired_differences_by_hand():
+    rows = []
+    for setting, seed, outcomes in [("tabular-sarsa", 0, "SSC"), ("tabular-sarsa", 1, "SSS"),
+                                    ("tabular-q", 0, "SCC"), ("tabular-q", 1, "SST")]:
+        for policy in ("greedy", "eps05"):
+            for pair, o in enumerate(outcomes):
+                rows.append({"setting": setting, "seed": seed, "policy": policy, "pair": pair,
+                             "success": o == "S", "collision": o == "C", "timeout": o == "T",
+                             "path_length": 2.0 + pair})
+    results = pd.DataFrame(rows)
+    runs = pd.DataFrame({"setting": ["tabular-sarsa"] * 2 + ["tabular-q"] * 2, "seed": [0, 1, 0, 1],
+                         "collision_online": [0.2, 0.3, 0.25, 0.45], "wall_s": [1.0, 2.0, 3.0, 4.0]})
+    table = s4.per_seed_metrics(results, runs)
+    assert table.loc[("tabular-sarsa", 0), "success_greedy"] == pytest.approx(2 / 3)
+    assert table.loc[("tabular-q", 1), "collision_eval"] == 0.0
+    assert table.loc[("tabular-sarsa", 1), "path_length"] == pytest.approx(3.0)  # mean of 2, 3, 4
+    assert table.loc[("tabular-q", 0), "path_length"] == pytest.approx(2.0)       # its one success
+    diff = s4.paired_differences(results, runs).set_index("metric")
+    # success: sarsa (2/3, 1) - q (1/3, 2/3) = (1/3, 1/3): mean 1/3, zero spread
+    assert diff.loc["success_greedy", "mean"] == pytest.approx(1 / 3)
+    assert diff.loc["success_greedy", "ci_low"] == pytest.approx(1 / 3)
+    # online collisions: (0.2 - 0.25, 0.3 - 0.45) = (-0.05, -0.15), t(0.975, 1) = 12.706
+    half = 12.7062047 * np.std([-0.05, -0.15], ddof=1) / math.sqrt(2)
+    assert diff.loc["collision_online", "mean"] == pytest.approx(-0.1)
+    assert diff.loc["collision_online", "ci_high"] == pytest.approx(-0.1 + half, rel=1e-6)
+    assert diff.loc["collision_online", "a_higher"] == 0
+    summary = s4.summarize(results, runs)
+    assert list(summary.columns) == SUMMARY_COLUMNS
+    assert summary.set_index(["setting", "metric"]).loc[("tabular-q", "collision_online"), "ours"] \
+        == pytest.approx(0.35)
+    assert (summary[summary.setting == "tabular-q"]["wall_s"] == 7.0).all()
+
+
 # ================================================================ the experiment
 TINY = replace(s4.QUICK, seeds=2, tabular_episodes=6, linear_episodes=6, n_pairs=3, n_paths=1, curve_bin=3)
 
