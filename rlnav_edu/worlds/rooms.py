@@ -160,9 +160,10 @@ class SquareRoom(NavWorld):
     :math:`k (d_0 - d_T)`, so a loop that comes back to the same distance earns
     exactly 0, the progress earned in an episode is at most :math:`k d_0` whatever
     the path, and every extra step of a loop still pays the heading cost. (A
-    reward for mere closeness, :math:`-k d_t` per step, or for every step that
-    approaches, :math:`k \\max(0, d_t - d_{t+1})`, would pay a robot that circles
-    near the goal for ever.)
+    reward for every step that approaches, :math:`k \\max(0, d_t - d_{t+1})`, pays a
+    robot that circles on the spot for ever -- half of every circle approaches --
+    and a closeness bonus such as :math:`k / (1 + d_t)` per step pays it for circling
+    near the goal instead of arriving.)
 
     ## Episode End
     Termination at the goal (within 0.2 m) or on a collision (a collision outranks
