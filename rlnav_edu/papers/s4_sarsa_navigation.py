@@ -181,6 +181,8 @@ class SectorTiles(FeatureMap):
     conditioned on where the goal is, and a joint term of the two front sectors.
     Each group has ``n_tilings`` tilings (asymmetric offsets, Sutton & Barto 2018
     §9.5.4); the active features are the union, ``n_tilings * (J + 2)`` of them.
+    (An S4-specific map: :func:`rlnav_edu.features.feature_map_from_config` does not
+    know it, so agents using it are not reloaded by ``load_agent``.)
 
     Parameters
     ----------
@@ -240,8 +242,9 @@ class LeanQuantizedObservation(QuantizedNavObservation):
     The same state as the parent for every observation, bit for bit (the same
     float64 arithmetic on the same values, the same "edges <= value" counts and the
     same mixed-radix index), computed with Python scalars instead of small numpy
-    calls: about 4 µs per observation instead of about 20, which matters when the
-    environment step itself takes a few tens of µs.
+    calls: about three times cheaper per observation (14 vs 45 µs measured on a
+    loaded machine), which matters when the environment step itself takes ~70 µs
+    (``tests/benchmarks/test_bench_s4.py`` times the whole training loop).
     """
 
     def __init__(self, env, **kwargs) -> None:
@@ -270,8 +273,14 @@ class LeanQuantizedObservation(QuantizedNavObservation):
 
 
 # ==================================================================== building blocks
+def _check_setting(setting: str) -> None:
+    if setting not in _ALL_SETTINGS:
+        raise ValueError(f"s4: unknown setting {setting!r}; expected one of {', '.join(_ALL_SETTINGS)}")
+
+
 def make_env(setting: str, config: S4Config = FULL):
     """The world of ``setting`` seen through its learner's input wrapper."""
+    _check_setting(setting)
     if setting in ABLATIONS:
         room = SquareRoom(**{**config.room, **_ABLATION_ROOM[setting]})
         return LeanQuantizedObservation(room, **config.reference_quantizer)
@@ -283,6 +292,7 @@ def make_env(setting: str, config: S4Config = FULL):
 
 def make_agent(setting: str, env, seed: int, config: S4Config = FULL):
     """The agent of ``setting`` for ``env`` (from :func:`make_env`), seeded with ``seed``."""
+    _check_setting(setting)
     cls = _AGENTS[setting]
     if _ALL_SETTINGS[setting][0] == "tabular":
         return cls(env.observation_space.n, env.action_space.n, alpha=config.alpha, gamma=config.gamma,
