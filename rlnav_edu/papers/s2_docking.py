@@ -1,6 +1,7 @@
 r"""Seed S2 rebuilt: Double-DQN docking at a tag, hidden width 32 / 50 / 64 (``rlnav-edu reproduce s2``).
 
-S2 (Lin, Yang & Lin 2025, Appl. Sci. 15, 3773) trains a DQN to dock a TurtleBot3 in
+S2 ("Applying Reinforcement Learning for AMR's Docking and Obstacle Avoidance Behavior
+Control", Appl. Sci. 15, 3773, 2025) trains a DQN to dock a TurtleBot3 in
 front of an AprilTag in Gazebo and compares hidden widths of 32, 50 and 64 units
 after 500 training iterations: 96.0 / 99.6 / 99.6 % success (its Table 3). It
 gives no arena, reward, actions, observation or hyper-parameters. Here:

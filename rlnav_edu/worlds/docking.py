@@ -219,7 +219,7 @@ class DockingWorld(gym.Env):
     ``render_mode`` (``None`` | ``"rgb_array"``).
 
     ## References
-    * Seed S2: Lin, Yang & Lin (2025), "Applying Reinforcement Learning for AMR's
+    * Seed S2 (2025), "Applying Reinforcement Learning for AMR's
       Docking and Obstacle Avoidance Behavior Control", Appl. Sci. 15, 3773
       (Euler odometry eqs. 5-7, DQN, hidden widths 32/50/64, Table 3).
     * Ng, Harada & Russell (1999), policy invariance under reward shaping.
