@@ -31,7 +31,7 @@ import numpy as np
 
 from rlnav_edu.agents.base import Agent, load_npz, save_npz
 from rlnav_edu.agents.policies import argmax_random, epsilon_greedy
-from rlnav_edu.agents.schedules import Schedule, as_schedule, schedule_from_config
+from rlnav_edu.agents.schedules import Schedule, as_schedule, rate_from_config, rate_to_config
 from rlnav_edu.features import FeatureMap, feature_map_from_config
 
 __all__ = [
@@ -365,12 +365,9 @@ class LinearAgent(Agent):
     def config(self) -> dict[str, Any]:
         """Hyper-parameters and the feature map, as a JSON-serialisable dict."""
 
-        def rate(value):
-            return value.to_config() if isinstance(value, Schedule) else float(value)
-
         return {"features": self.features.get_config(), "n_actions": self.n_actions,
-                "alpha": rate(self.alpha), "gamma": self.gamma, "epsilon": rate(self.epsilon),
-                "episodes": self.episodes}
+                "alpha": rate_to_config(self.alpha), "gamma": self.gamma,
+                "epsilon": rate_to_config(self.epsilon), "episodes": self.episodes}
 
     def save(self, path: str | os.PathLike) -> Path:
         """Save weights, hyper-parameters and the feature map's parameters (``.npz``, atomic)."""
@@ -389,9 +386,7 @@ class LinearAgent(Agent):
             raise ValueError(f"{path}: cannot rebuild the feature map ({error})") from None
         for key in ("alpha", "epsilon"):
             if key in config:
-                config[key] = schedule_from_config(config[key])
-                if config[key].kind == "constant":
-                    config[key] = config[key].value
+                config[key] = rate_from_config(config[key])
         try:
             agent = cls(features, **config, seed=seed)
         except TypeError as error:

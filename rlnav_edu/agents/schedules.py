@@ -31,6 +31,8 @@ __all__ = [
     "constant",
     "exponential",
     "linear",
+    "rate_from_config",
+    "rate_to_config",
     "schedule_from_config",
 ]
 
@@ -142,3 +144,14 @@ def schedule_from_config(config: dict[str, Any] | float) -> Schedule:
                          f"{sorted(_KINDS)}")
     fields = {key: value for key, value in config.items() if key != "kind"}
     return _KINDS[config["kind"]](**fields)
+
+
+def rate_to_config(value: float | Schedule) -> float | dict[str, Any]:
+    """A step size or ε as an agent file stores it: a number, or a schedule's config."""
+    return value.to_config() if isinstance(value, Schedule) else float(value)
+
+
+def rate_from_config(config: dict[str, Any] | float) -> float | Schedule:
+    """Invert :func:`rate_to_config`; a constant comes back as the plain number a user passes."""
+    schedule = schedule_from_config(config)
+    return schedule.value if schedule.kind == "constant" else schedule

@@ -28,7 +28,7 @@ import numpy as np
 
 from rlnav_edu.agents.base import Agent, load_npz, save_npz
 from rlnav_edu.agents.policies import argmax_random, epsilon_greedy
-from rlnav_edu.agents.schedules import Schedule, as_schedule, schedule_from_config
+from rlnav_edu.agents.schedules import Schedule, as_schedule, rate_from_config, rate_to_config
 
 __all__ = [
     "DoubleQLearning",
@@ -361,11 +361,8 @@ class TabularAgent(Agent):
     def config(self) -> dict[str, Any]:
         """Hyper-parameters as a JSON-serialisable dict (the constructor's keywords)."""
 
-        def rate(value):
-            return value.to_config() if isinstance(value, Schedule) else float(value)
-
-        return {"n_states": self.n_states, "n_actions": self.n_actions, "alpha": rate(self.alpha),
-                "gamma": self.gamma, "epsilon": rate(self.epsilon), "initial_q": self.initial_q,
+        return {"n_states": self.n_states, "n_actions": self.n_actions, "alpha": rate_to_config(self.alpha),
+                "gamma": self.gamma, "epsilon": rate_to_config(self.epsilon), "initial_q": self.initial_q,
                 "episodes": self.episodes}
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -385,9 +382,7 @@ class TabularAgent(Agent):
         episodes = int(config.pop("episodes", 0))
         for key in ("alpha", "epsilon"):
             if key in config:
-                config[key] = schedule_from_config(config[key])
-                if config[key].kind == "constant":
-                    config[key] = config[key].value
+                config[key] = rate_from_config(config[key])
         try:
             agent = cls(**config, seed=seed)
         except TypeError as error:
