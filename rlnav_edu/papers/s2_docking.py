@@ -73,6 +73,11 @@ class S2Config:
         Seeds per width (0 .. seeds-1).
     check_seed, eval_seed : int
         Seeds of the two trial sets (distinct, so the sets differ).
+    train_obstacle_prob : float
+        Probability of the box in a *training* episode. The evaluation and check trials
+        have it in exactly half; training with it in three quarters (more practice at the
+        hard half) lifted the best checks of the two weakest width-64 seeds of a run at
+        0.5 from 0.944 / 0.916 to 0.996 / 0.992.
     world : dict
         Keyword arguments of :class:`DockingWorld` for training and evaluation.
     agent : dict
@@ -88,6 +93,7 @@ class S2Config:
     seeds: int = 5
     check_seed: int = 7_001
     eval_seed: int = 9_001
+    train_obstacle_prob: float = 0.75
     world: dict = field(default_factory=dict)
     agent: dict = field(default_factory=lambda: dict(AGENT))
 
@@ -129,7 +135,7 @@ def train_run(width: int, seed: int, config: S2Config = FULL) -> dict:
     checks and evaluation) and ``best_episode``.
     """
     run_started = time.perf_counter()
-    env = DockingWorld(**config.world)
+    env = DockingWorld(**{**config.world, "obstacle_prob": config.train_obstacle_prob})
     agent = DQN(env.observation_space.shape[0], env.action_space.n, hidden=(width, width), seed=seed,
                 **config.agent)
     check_set = docking_trials(config.check_trials, seed=config.check_seed, **_trial_kwargs(config))
