@@ -11,7 +11,8 @@ gives no arena, reward, actions, observation or hyper-parameters. Here:
   of the episodes;
 * the learner is :class:`rlnav_edu.agents.dqn.DQN` with the double target, two
   hidden layers of the width under test, 3-step returns and the settings of
-  :data:`AGENT`, ≥ 5 seeds per width;
+  :data:`AGENT`, ≥ 5 seeds per width, trained for 2,000 episodes with the box in 75 %
+  of them (:attr:`S2Config.train_obstacle_prob`; the world's default is half);
 * every ``check_every`` episodes the greedy policy is scored on a fixed set of
   *check* trials; the best check's weights are kept. After the whole budget, two
   policies are scored greedily on 250 fixed *evaluation* trials (half with the
