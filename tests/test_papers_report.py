@@ -65,3 +65,15 @@ def test_table_is_regenerated_between_markers_only(tmp_path):
 def test_unknown_system_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown seed system 'zz'; expected one of"):
         get_system("zz")
+
+
+def test_bounds_clip_the_interval_to_possible_values():
+    rates = [0.99, 1.0, 0.95]
+    free = summary_row("s", "a", "success", rates, n_eval=10, wall_s=0)
+    assert free["ci_high"] > 1.0  # the plain t interval reaches past 1
+    row = summary_row("s", "a", "success", rates, n_eval=10, wall_s=0, bounds=(0.0, 1.0))
+    assert row["ci_high"] == 1.0 and row["ci_low"] == free["ci_low"] and row["ours"] == free["ours"]
+    times = summary_row("s", "a", "train_s", [1.0, 9.0], n_eval=0, wall_s=0, bounds=(0.0, None))
+    assert times["ci_low"] == 0.0 and math.isinf(times["ci_high"]) is False
+    single = summary_row("s", "a", "success", [0.5], n_eval=1, wall_s=0, bounds=(0.0, 1.0))
+    assert (single["ci_low"], single["ci_high"]) == (0.0, 1.0)

@@ -33,15 +33,24 @@ TABLE_END = "<!-- papers-table:end -->"
 
 
 def summary_row(system: str, setting: str, metric: str, per_seed: Iterable[float], *,
-                paper: float | None = None, n_eval: int, wall_s: float) -> dict:
+                paper: float | None = None, n_eval: int, wall_s: float,
+                bounds: tuple[float | None, float | None] | None = None) -> dict:
     """One headline number: the mean over seeds of ``per_seed`` with its 95% t interval.
 
     ``per_seed`` holds one value per independent seed (e.g. each seed's success
     rate over ``n_eval`` evaluation episodes); ``paper`` is the paper's number or
-    ``None`` where the paper gives none.
+    ``None`` where the paper gives none. ``bounds`` (e.g. ``(0, 1)`` for a rate,
+    ``(0, None)`` for a time) clips the interval to the values the mean can take:
+    a t interval of rates near 1 can reach past 1, and since the true mean lies
+    within the bounds, clipping removes only impossible values and never lowers
+    the interval's coverage.
     """
     values = np.asarray(list(per_seed), dtype=float)
     ours, low, high = mean_ci(values)
+    if bounds is not None:
+        lowest = -math.inf if bounds[0] is None else float(bounds[0])
+        highest = math.inf if bounds[1] is None else float(bounds[1])
+        low, high = min(max(low, lowest), highest), max(min(high, highest), lowest)
     return {"system": system, "setting": setting, "metric": metric,
             "paper": math.nan if paper is None else float(paper), "ours": ours,
             "ci_low": low, "ci_high": high, "n_seeds": int(np.sum(~np.isnan(values))),

@@ -237,6 +237,10 @@ def run(*, quick: bool = False, seeds=None, executor=None, config: S2Config | No
     return Report(system=SYSTEM, results=results, summary=summary, figures=figures)
 
 
+#: A rate lies in [0, 1]; its interval is clipped there (see summary_row).
+RATE = (0.0, 1.0)
+
+
 def _summary_rows(runs, results: pd.DataFrame, config: S2Config) -> list[dict]:
     """Five rows per width; ``wall_s`` is the compute time of that width's runs summed over seeds."""
     rows = []
@@ -254,17 +258,18 @@ def _summary_rows(runs, results: pd.DataFrame, config: S2Config) -> list[dict]:
 
         n_eval = config.eval_trials
         rows.append(summary_row(SYSTEM, setting, "success_500", per_seed("after-500", "success"),
-                                paper=PAPER[width], n_eval=n_eval, wall_s=wall_s))
+                                paper=PAPER[width], n_eval=n_eval, wall_s=wall_s, bounds=RATE))
         rows.append(summary_row(SYSTEM, setting, "success_best", per_seed("best", "success"),
-                                paper=PAPER[width], n_eval=n_eval, wall_s=wall_s))
+                                paper=PAPER[width], n_eval=n_eval, wall_s=wall_s, bounds=RATE))
         rows.append(summary_row(SYSTEM, setting, "collision", per_seed("best", "collision"),
-                                n_eval=n_eval, wall_s=wall_s))
+                                n_eval=n_eval, wall_s=wall_s, bounds=RATE))
         with_box = per_seed("best", "success", subset=lambda p: p["box"])
         rows.append(summary_row(SYSTEM, setting, "success_with_obstacle", with_box,
                                 n_eval=int((mine[mine["policy"] == "best"]["box"]).sum() // len(seeds)),
-                                wall_s=wall_s))
+                                wall_s=wall_s, bounds=RATE))
         rows.append(summary_row(SYSTEM, setting, "train_s",
-                                [r["train_s"] for r in runs if r["width"] == width], n_eval=0, wall_s=wall_s))
+                                [r["train_s"] for r in runs if r["width"] == width], n_eval=0, wall_s=wall_s,
+                                bounds=(0.0, None)))
     return rows
 
 

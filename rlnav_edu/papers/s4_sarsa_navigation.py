@@ -439,7 +439,8 @@ def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
         mine = table.loc[setting]
         for metric in METRICS:
             rows.append(summary_row(SYSTEM, setting, metric, mine[metric].to_numpy(),
-                                    n_eval=int(mine["n_eval"].iloc[0]), wall_s=float(mine["wall_s"].sum())))
+                                    n_eval=int(mine["n_eval"].iloc[0]), wall_s=float(mine["wall_s"].sum()),
+                                    bounds=(0.0, None) if metric == "path_length" else (0.0, 1.0)))
     return pd.DataFrame(rows)
 
 
