@@ -13,22 +13,10 @@ import numpy as np
 import pytest
 
 import rlnav_edu  # noqa: F401  (registers the environments)
+from tests.benchmarks.rollout import replay
 
 N_STEPS = 20_000
 ACTIONS = np.random.default_rng(0).integers(0, 4, N_STEPS).tolist()
-
-
-def replay(env: gym.Env, actions: list[int]) -> int:
-    """Step through ``actions``; return the number of episodes finished."""
-    env.reset(seed=0)
-    step, reset = env.step, env.reset
-    episodes = 0
-    for action in actions:
-        _, _, terminated, truncated, _ = step(action)
-        if terminated or truncated:
-            episodes += 1
-            reset()
-    return episodes
 
 
 @pytest.mark.benchmark(group="grid-step-cliff")

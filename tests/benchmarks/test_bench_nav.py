@@ -18,25 +18,13 @@ import numpy as np
 import pytest
 
 import rlnav_edu  # noqa: F401  (registers the environments)
+from tests.benchmarks.rollout import replay
 
 N_STEPS = 5_000
 
 
 def actions(n_actions: int) -> list[int]:
     return np.random.default_rng(0).integers(0, n_actions, N_STEPS).tolist()
-
-
-def replay(env: gym.Env, action_list: list[int]) -> int:
-    """Step through ``action_list``; return the number of episodes finished."""
-    env.reset(seed=0)
-    step, reset = env.step, env.reset
-    episodes = 0
-    for action in action_list:
-        _, _, terminated, truncated, _ = step(action)
-        if terminated or truncated:
-            episodes += 1
-            reset()
-    return episodes
 
 
 @pytest.mark.benchmark(group="nav-step")
