@@ -34,6 +34,7 @@ __all__ = [
     "twist_to_wheels",
     "wheels_to_twist",
     "wrap_angle",
+    "wrap_angle_float",
 ]
 
 _SERIES_BELOW = 1e-3  # |u| below which sin(u)/u is evaluated by its Taylor series
@@ -63,6 +64,18 @@ def wrap_angle(theta):
     wrapped = np.where(wrapped <= -math.pi, wrapped + 2.0 * math.pi, wrapped)
     result = np.where(outside, wrapped, theta)
     return result[()] if result.ndim == 0 else result
+
+
+def wrap_angle_float(theta: float) -> float:
+    """:func:`wrap_angle` for one Python float [rad], with the ``math`` module.
+
+    The same formula and the same result bit for bit, without numpy's per-call
+    cost (environments wrap a heading on every step).
+    """
+    if -math.pi < theta <= math.pi:
+        return theta
+    wrapped = math.pi - (math.pi - theta) % (2.0 * math.pi)
+    return wrapped + 2.0 * math.pi if wrapped <= -math.pi else wrapped
 
 
 def sinc(u):
@@ -211,11 +224,7 @@ def _arc_scalar(pose, v_x, v_y, omega, dt):
         scale = dt * (math.sin(half) / half)
     alpha = theta + half
     cos_a, sin_a = math.cos(alpha), math.sin(alpha)
-    theta_new = theta + phi
-    if theta_new > math.pi or theta_new <= -math.pi:
-        theta_new = math.pi - (math.pi - theta_new) % (2.0 * math.pi)
-        if theta_new <= -math.pi:
-            theta_new += 2.0 * math.pi
+    theta_new = wrap_angle_float(theta + phi)
     return np.array([x + scale * (v_x * cos_a - v_y * sin_a),
                      y + scale * (v_x * sin_a + v_y * cos_a), theta_new])
 

@@ -282,3 +282,9 @@ def test_registered_preset_and_errors():
         env.step(6)
     with pytest.raises(ValueError, match="heading_radius"):
         DockingReward(heading_radius=0.0)
+
+
+def test_non_positive_sizes_are_named_with_their_unit():
+    message = r"DockingWorld: camera_fov must be a positive number of rad, got -1\.0"
+    with pytest.raises(ValueError, match=message):
+        DockingWorld(camera_fov=-1)

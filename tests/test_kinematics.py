@@ -301,3 +301,14 @@ def test_a4wd1_preset():
     assert back == (pytest.approx(10.0), pytest.approx(12.0))
     with pytest.raises(ValueError, match="wheel_radius"):
         WheeledRobot("bad", 0.0, 0.3, 0.2, 0.2)
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.floats(-1e6, 1e6) | st.sampled_from([math.pi, -math.pi, np.nextafter(math.pi, 4.0),
+                                                np.nextafter(-math.pi, -4.0), 3 * math.pi, -3 * math.pi]))
+def test_float_wrap_equals_the_array_wrap_bit_for_bit(theta):
+    from rlnav_edu.kinematics import wrap_angle_float
+
+    wrapped = wrap_angle_float(float(theta))
+    assert wrapped == float(wrap_angle(theta))
+    assert -math.pi < wrapped <= math.pi

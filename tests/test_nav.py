@@ -322,3 +322,12 @@ def test_stable_baselines3_check_env_and_dqn():
     model.learn(total_timesteps=300)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert 0 <= int(action) < 5
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    (dict(dt=0), r"NavWorld: dt must be a positive number of s, got 0\.0"),
+    (dict(radius=float("nan")), r"NavWorld: radius must be a positive number of m, got nan"),
+])
+def test_non_positive_sizes_are_named_with_their_unit(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        NavWorld("room", **kwargs)

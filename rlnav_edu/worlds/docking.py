@@ -29,9 +29,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from rlnav_edu.kinematics import diff_drive_euler, diff_drive_exact
+from rlnav_edu.kinematics import diff_drive_euler, diff_drive_exact, wrap_angle_float
 from rlnav_edu.lidar import beam_angles
 from rlnav_edu.maps import OccupancyMap
+from rlnav_edu.worlds._checks import positive
 
 __all__ = ["DOCKING_ACTIONS", "DockingController", "DockingReward", "DockingWorld", "docking_trials",
            "tag_in_robot_frame"]
@@ -47,14 +48,6 @@ OBS_FIELDS = ("visible", "tag_distance", "sin_bearing", "cos_bearing", "sin_yaw"
 N_TAG = len(OBS_FIELDS)
 
 _TWO_PI = 2.0 * math.pi
-
-
-def _wrap(angle: float) -> float:
-    """An angle [rad] wrapped to (-π, π]."""
-    angle = math.fmod(angle + math.pi, _TWO_PI)
-    if angle <= 0.0:
-        angle += _TWO_PI
-    return angle - math.pi
 
 
 def tag_in_robot_frame(pose, tag_xy, tag_yaw: float) -> tuple[float, float, float]:
@@ -82,7 +75,7 @@ def tag_in_robot_frame(pose, tag_xy, tag_yaw: float) -> tuple[float, float, floa
     x, y, theta = (float(v) for v in pose)
     dx, dy = float(tag_xy[0]) - x, float(tag_xy[1]) - y
     c, s = math.cos(theta), math.sin(theta)
-    return c * dx + s * dy, -s * dx + c * dy, _wrap(tag_yaw - theta)
+    return c * dx + s * dy, -s * dx + c * dy, wrap_angle_float(tag_yaw - theta)
 
 
 @dataclass(frozen=True)
@@ -242,11 +235,11 @@ class DockingWorld(gym.Env):
                  lidar_noise: float = 0.0, camera_fov: float = math.radians(70.0),
                  camera_range: float = 3.0, max_steps: int = 200,
                  reward: DockingReward | dict | None = None, render_mode: str | None = None) -> None:
-        self.size = _positive(size, "size", "m")
+        self.size = positive("DockingWorld", size, "size", "m")
         if self.size < 2.0:
             raise ValueError(f"DockingWorld: size must be >= 2 m (start region, box and dock), got {size}")
-        self.dt = _positive(dt, "dt", "s")
-        self.radius = _positive(radius, "radius", "m")
+        self.dt = positive("DockingWorld", dt, "dt", "s")
+        self.radius = positive("DockingWorld", radius, "radius", "m")
         if self.radius >= self.dock_offset:
             raise ValueError(f"DockingWorld: radius {radius} m does not fit at the docking point "
                              f"{self.dock_offset} m from the wall")
@@ -269,15 +262,15 @@ class DockingWorld(gym.Env):
         if isinstance(n_beams, bool) or not isinstance(n_beams, int | np.integer) or n_beams < 1:
             raise ValueError(f"DockingWorld: n_beams must be a positive integer, got {n_beams!r}")
         self.n_beams = int(n_beams)
-        self.lidar_range = _positive(lidar_range, "lidar_range", "m")
+        self.lidar_range = positive("DockingWorld", lidar_range, "lidar_range", "m")
         if self.lidar_range <= self.lidar_min_range:
             raise ValueError(f"DockingWorld: lidar_range must exceed {self.lidar_min_range} m, "
                              f"got {lidar_range}")
         self.lidar_noise = float(lidar_noise)
         if not math.isfinite(self.lidar_noise) or self.lidar_noise < 0:
             raise ValueError(f"DockingWorld: lidar_noise must be >= 0 m, got {lidar_noise!r}")
-        self.camera_fov = _positive(camera_fov, "camera_fov", "rad")
-        self.camera_range = _positive(camera_range, "camera_range", "m")
+        self.camera_fov = positive("DockingWorld", camera_fov, "camera_fov", "rad")
+        self.camera_range = positive("DockingWorld", camera_range, "camera_range", "m")
         if int(max_steps) != max_steps or max_steps < 1:
             raise ValueError(f"DockingWorld: max_steps must be a positive integer, got {max_steps!r}")
         self.max_steps = int(max_steps)
@@ -375,7 +368,7 @@ class DockingWorld(gym.Env):
         x, y, theta = (float(v) for v in pose)
         rho = math.hypot(x - self.dock[0], y - self.dock[1])
         lateral = abs(x - self.dock[0])
-        error = abs(_wrap(self.dock[2] - theta))
+        error = abs(wrap_angle_float(self.dock[2] - theta))
         near = max(0.0, 1.0 - rho / config.heading_radius)
         return -config.progress * rho - config.lateral * lateral - config.heading * error * near
 
@@ -395,7 +388,7 @@ class DockingWorld(gym.Env):
                 if not self.start_distance[0] <= rho <= self.start_distance[1]:
                     continue
             bearing = math.atan2(self.tag_xy[1] - y, self.tag_xy[0] - x)
-            pose = np.array([x, y, _wrap(bearing + rng.uniform(-0.45, 0.45))])
+            pose = np.array([x, y, wrap_angle_float(bearing + rng.uniform(-0.45, 0.45))])
             if not self.collides(x, y) and self.sees_tag(pose):
                 return pose
         raise ValueError(f"DockingWorld: found no start at {self.start_distance} m from the dock "
@@ -421,7 +414,7 @@ class DockingWorld(gym.Env):
             if self.collides(start[0], start[1]):
                 raise ValueError(f"DockingWorld: start {tuple(start)} collides with a wall "
                                  f"or the box {self.box}")
-            start[2] = _wrap(start[2])
+            start[2] = wrap_angle_float(start[2])
         else:
             start = self._sample_start(rng, self.box)
         self.pose = start
@@ -459,7 +452,7 @@ class DockingWorld(gym.Env):
         if self.render_mode is not None:
             self.trail.append((float(new[0]), float(new[1])))
         distance = math.hypot(new[0] - self.dock[0], new[1] - self.dock[1])
-        error = _wrap(self.dock[2] - new[2])
+        error = wrap_angle_float(self.dock[2] - new[2])
         success = (not collided and distance <= self.position_tolerance
                    and abs(error) <= self.heading_tolerance)
         config = self.reward_config
@@ -491,14 +484,14 @@ class DockingWorld(gym.Env):
         if self.odometry == "exact":
             c, s = math.cos(old[2]), math.sin(old[2])
             ddx, ddy = new[0] - old[0], new[1] - old[1]
-            dx, dy, dtheta = c * ddx + s * ddy, -s * ddx + c * ddy, _wrap(new[2] - old[2])
+            dx, dy, dtheta = c * ddx + s * ddy, -s * ddx + c * ddy, wrap_angle_float(new[2] - old[2])
         else:  # S2 eqs. 5-7 from the old robot frame, over the time actually travelled
             dx, dy, dtheta = diff_drive_euler((0.0, 0.0, 0.0), v, omega, travelled)
             dtheta = omega * travelled
         x_t, y_t, psi = self.estimate
         px, py = x_t - dx, y_t - dy
         c, s = math.cos(dtheta), math.sin(dtheta)
-        self.estimate = (c * px + s * py, -s * px + c * py, _wrap(psi - dtheta))
+        self.estimate = (c * px + s * py, -s * px + c * py, wrap_angle_float(psi - dtheta))
 
     def _observation(self) -> np.ndarray:
         x_t, y_t, psi = self.estimate
@@ -509,7 +502,7 @@ class DockingWorld(gym.Env):
         x_d = x_t + self.dock_offset * math.cos(psi)
         y_d = y_t + self.dock_offset * math.sin(psi)
         rho = math.hypot(x_d, y_d)
-        error = _wrap(psi + math.pi)
+        error = wrap_angle_float(psi + math.pi)
         obs = np.empty(N_TAG + self.n_beams, dtype=np.float32)
         obs[:N_TAG] = (1.0 if self.visible else 0.0, 2.0 * min(distance, cap) / cap - 1.0,
                        math.sin(bearing), math.cos(bearing), math.sin(psi), math.cos(psi),
@@ -521,7 +514,7 @@ class DockingWorld(gym.Env):
     def _info(self, success: bool, collided: bool) -> dict[str, Any]:
         distance = math.hypot(self.pose[0] - self.dock[0], self.pose[1] - self.dock[1])
         return {"pose": np.array(self.pose, dtype=float), "dock": self.dock.copy(), "box": self.box,
-                "distance": distance, "heading_error": _wrap(self.dock[2] - self.pose[2]),
+                "distance": distance, "heading_error": wrap_angle_float(self.dock[2] - self.pose[2]),
                 "visible": bool(self.visible), "is_success": bool(success), "collision": bool(collided),
                 "steps": self.steps}
 
@@ -609,13 +602,6 @@ class DockingController:
 
 
 # ================================================================ helpers
-def _positive(value, name: str, unit: str) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"DockingWorld: {name} must be a positive number of {unit}, got {value!r}")
-    return value
-
-
 def _distance_range(value) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in value)

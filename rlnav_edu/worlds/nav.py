@@ -18,9 +18,17 @@ import numpy as np
 from gymnasium import spaces
 
 from rlnav_edu import collision
-from rlnav_edu.kinematics import A4WD1, diff_drive_euler, diff_drive_exact, skid_steer, twist_to_wheels
+from rlnav_edu.kinematics import (
+    A4WD1,
+    diff_drive_euler,
+    diff_drive_exact,
+    skid_steer,
+    twist_to_wheels,
+    wrap_angle_float,
+)
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap, load_map
+from rlnav_edu.worlds._checks import positive
 
 __all__ = ["ACTION_SETS", "ROBOTS", "SKID_STEER_CHI", "NavReward", "NavWorld", "turtlebot3_lidar"]
 
@@ -199,12 +207,12 @@ class NavWorld(gym.Env):
             raise ValueError(f"NavWorld: robot={robot!r}; expected one of {', '.join(ROBOTS)}")
         self.robot = robot
         self.commands = _commands(actions)
-        self.dt = _positive(dt, "dt", "s")
-        self.radius = _positive(radius, "radius", "m")
+        self.dt = positive("NavWorld", dt, "dt", "s")
+        self.radius = positive("NavWorld", radius, "radius", "m")
         self.lidar = turtlebot3_lidar() if lidar is None else lidar
         if not isinstance(self.lidar, Lidar):
             raise TypeError(f"NavWorld: lidar must be a rlnav_edu.lidar.Lidar, got {type(lidar).__name__}")
-        self.goal_tolerance = _positive(goal_tolerance, "goal_tolerance", "m")
+        self.goal_tolerance = positive("NavWorld", goal_tolerance, "goal_tolerance", "m")
         self.min_goal_distance = float(min_goal_distance)
         if not math.isfinite(self.min_goal_distance) or self.min_goal_distance < 0:
             raise ValueError(f"NavWorld: min_goal_distance must be >= 0 m, got {min_goal_distance!r}")
@@ -254,7 +262,7 @@ class NavWorld(gym.Env):
         if collision.disk_collides(self.map, pose[:2], self.radius):
             raise ValueError(f"NavWorld: start {tuple(pose)} collides: a disk of radius {self.radius} m "
                              f"there overlaps an occupied cell or leaves the map {self.map.name!r}")
-        pose[2] = _wrap(float(pose[2]))
+        pose[2] = wrap_angle_float(float(pose[2]))
         return pose
 
     def _checked_goal(self, goal) -> np.ndarray:
@@ -344,7 +352,7 @@ class NavWorld(gym.Env):
         self.trail = [(float(self.pose[0]), float(self.pose[1]))]
         x, y, theta = self.pose.tolist()
         gx, gy = self.goal_xy.tolist()
-        error = _wrap(math.atan2(gy - y, gx - x) - theta)
+        error = wrap_angle_float(math.atan2(gy - y, gx - x) - theta)
         distance = math.hypot(gx - x, gy - y)
         return self._observation(distance, error), self._info(distance, False, False)
 
@@ -360,7 +368,8 @@ class NavWorld(gym.Env):
             # displacement (computed once by the model itself) applied at the current pose.
             dx, dy, dtheta = self._displacements[a]
             cos_t, sin_t = math.cos(theta), math.sin(theta)
-            x, y, theta = x + cos_t * dx - sin_t * dy, y + sin_t * dx + cos_t * dy, _wrap(theta + dtheta)
+            x, y = x + cos_t * dx - sin_t * dy, y + sin_t * dx + cos_t * dy
+            theta = wrap_angle_float(theta + dtheta)
             self.pose = np.array([x, y, theta])
             collided = False
         else:
@@ -375,7 +384,7 @@ class NavWorld(gym.Env):
             self.trail.append((x, y))
         gx, gy = self.goal_xy.tolist()
         distance = math.hypot(gx - x, gy - y)
-        error = _wrap(math.atan2(gy - y, gx - x) - theta)
+        error = wrap_angle_float(math.atan2(gy - y, gx - x) - theta)
         success = (not collided) and distance <= self.goal_tolerance
         config = self.reward_config
         if collided:
@@ -437,20 +446,6 @@ class NavWorld(gym.Env):
 
 
 # ================================================================ helpers
-def _wrap(angle: float) -> float:
-    """An angle [rad] wrapped to (-π, π] (as :func:`rlnav_edu.kinematics.wrap_angle`, for floats)."""
-    if -math.pi < angle <= math.pi:
-        return angle
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
-
-
-def _positive(value, name: str, unit: str) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"NavWorld: {name} must be a positive number of {unit}, got {value!r}")
-    return value
-
-
 def _commands(actions) -> tuple[tuple[float, float], ...]:
     if actions is None:
         actions = "tb3"
