@@ -1,4 +1,4 @@
-"""Exact planning: value iteration, policy iteration, greedy policies and A*.
+"""Exact planning: value iteration, policy iteration, greedy policies, A* and distance fields.
 
 These are the ground truth every learning algorithm in rlnav_edu is tested
 against. The dynamic-programming functions take any model in the layout of
@@ -26,11 +26,15 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from rlnav_edu import collision
 from rlnav_edu.maps import OccupancyMap, load_map
 
 __all__ = [
     "astar",
     "bellman_backup",
+    "descent_steps",
+    "distance_field",
+    "field_path",
     "greedy_policy",
     "policy_evaluation",
     "policy_iteration",
@@ -404,3 +408,229 @@ def astar(map: OccupancyMap | str, start_cell: Cell, goal_cell: Cell, connectivi
                 counter += 1
                 heapq.heappush(frontier, (new_cost + heuristic(new_row, new_col), counter, neighbour))
     return None
+
+
+# ============================================================ distance fields
+#: Neighbour offsets in the order the descent pointers are searched: the four
+#: straight moves, then the four diagonals (as :func:`astar`).
+_MOVES = _STRAIGHT + _DIAGONAL
+
+
+def _blocked_cells(grid: OccupancyMap, inflate: float) -> np.ndarray:
+    """Cells a path may not enter: occupied or hazards, and with ``inflate > 0`` every
+    cell that :func:`rlnav_edu.collision.inflate` blocks (cached on the map per radius)."""
+    if inflate == 0:
+        return grid.occupied | grid.hazards
+    key = f"planning_blocked:{inflate!r}"
+    blocked = grid._cache.get(key)
+    if blocked is None:
+        blocked = collision.inflate(grid, inflate).occupied | grid.hazards
+        blocked.setflags(write=False)
+        grid._cache[key] = blocked
+    return blocked
+
+
+def distance_field(map: OccupancyMap | str, goal_cell: Cell, connectivity: int = 8,
+                   inflate: float = 0.0) -> np.ndarray:
+    r"""Shortest path length [m] from every cell to ``goal_cell``: Dijkstra (1959) from the goal.
+
+    The moves are :func:`astar`'s: the 4 straight neighbours (cost ``resolution``)
+    and, for ``connectivity=8``, the 4 diagonals (cost :math:`\sqrt 2\cdot` ``resolution``)
+    that do not cut a corner (both cells beside the diagonal free); occupied and hazard
+    cells are impassable. The moves are symmetric, so the field read at a cell is also
+    the length of the shortest path *to* the goal, and it obeys the Bellman equation
+
+    .. math:: D(g) = 0, \qquad D(c) = \min_{c' \in N(c)} \bigl[\,\ell(c, c') + D(c')\bigr],
+
+    which :func:`descent_steps` follows downhill. Every path length is
+    :math:`n_s\,h + n_d \sqrt2\,h` for integer counts of straight and diagonal moves,
+    so the field keeps the counts and computes each value once from them, exactly as
+    :func:`astar` recounts its path: ``distance_field(m, g)[s] == astar(m, s, g, 8)[1]``
+    bit for bit (the optimum's counts are unique because :math:`\sqrt 2` is irrational).
+
+    Parameters
+    ----------
+    map : OccupancyMap or a bundled map name / path
+    goal_cell : (row, col)
+    connectivity : 4 or 8
+    inflate : float
+        A robot radius [m]: first block every cell that
+        :func:`rlnav_edu.collision.inflate` blocks (the cells whose centre a disk of
+        this radius cannot occupy), so the field is the configuration-space distance
+        of that disk and equals ``astar(collision.inflate(map, inflate), cell, goal_cell,
+        connectivity)``'s length. ``0`` plans on the plain map.
+
+    Returns
+    -------
+    ndarray of float64, shape ``map.shape``
+        Path length [m] to the goal; ``inf`` at blocked and unreachable cells.
+
+    Raises
+    ------
+    ValueError
+        Bad connectivity or inflation, a goal outside the map, or a blocked goal.
+    """
+    grid = load_map(map)
+    if connectivity not in (4, 8) or isinstance(connectivity, bool):
+        raise ValueError(f"distance_field: connectivity={connectivity!r}; expected 4 or 8")
+    inflate = float(inflate)
+    if not math.isfinite(inflate) or inflate < 0:
+        raise ValueError(f"distance_field: inflate must be a radius >= 0 m, got {inflate!r}")
+    goal = _checked_cell(grid, goal_cell, "goal_cell")
+    blocked_array = _blocked_cells(grid, inflate)
+    if blocked_array[goal]:
+        what = "occupied" if grid.occupied[goal] else "a hazard" if grid.hazards[goal] else \
+            f"within {inflate:g} m of an obstacle (blocked by the inflation)"
+        raise ValueError(f"distance_field: goal_cell {goal} is {what}; expected a free cell")
+    n_rows, n_cols = grid.shape
+    width = n_cols + 2  # a border of blocked cells: no bounds checks in the loop
+    blocked = np.pad(blocked_array, 1, constant_values=True).ravel().tolist()
+    straight = [d_row * width + d_col for d_row, d_col in _STRAIGHT]
+    # Each diagonal with the two straight offsets beside it (corner-cutting rule).
+    diagonal = [(d_row * width + d_col, d_row * width, d_col) for d_row, d_col in _DIAGONAL]
+    moves = [(offset, 1, 0, 0, 0) for offset in straight]
+    if connectivity == 8:
+        moves += [(offset, 0, 1, side_row, side_col) for offset, side_row, side_col in diagonal]
+    root2 = math.sqrt(2.0)
+    size = (n_rows + 2) * width
+    # Dijkstra with integer move counts: key = n_straight + sqrt(2) n_diagonal (in cells),
+    # recomputed from the counts at every relaxation, so no length is ever accumulated.
+    key = [math.inf] * size
+    n_straight = [0] * size
+    n_diagonal = [0] * size
+    done = bytearray(size)
+    start = (goal[0] + 1) * width + goal[1] + 1
+    key[start] = 0.0
+    frontier = [(0.0, start)]
+    pop, push = heapq.heappop, heapq.heappush
+    while frontier:
+        _, cell = pop(frontier)
+        if done[cell]:
+            continue
+        done[cell] = 1
+        straight_here, diagonal_here = n_straight[cell], n_diagonal[cell]
+        for offset, add_straight, add_diagonal, side_row, side_col in moves:
+            neighbour = cell + offset
+            if blocked[neighbour] or done[neighbour]:
+                continue
+            if add_diagonal and (blocked[cell + side_row] or blocked[cell + side_col]):
+                continue  # no corner cutting
+            s_count, d_count = straight_here + add_straight, diagonal_here + add_diagonal
+            new_key = s_count + d_count * root2
+            if new_key < key[neighbour]:
+                key[neighbour] = new_key
+                n_straight[neighbour], n_diagonal[neighbour] = s_count, d_count
+                push(frontier, (new_key, neighbour))
+    reached = np.frombuffer(bytes(done), dtype=np.uint8).astype(bool)
+    resolution = grid.resolution
+    field = np.where(reached, np.array(n_straight, dtype=float) * resolution
+                     + np.array(n_diagonal, dtype=float) * (root2 * resolution), math.inf)
+    return field.reshape(n_rows + 2, width)[1:-1, 1:-1].copy()
+
+
+def descent_steps(field: np.ndarray, resolution: float, connectivity: int = 8, *,
+                  prefer: np.ndarray | None = None, tolerance: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    r"""For every cell, the next cell of a shortest path to the field's goal.
+
+    The next cell of :math:`c` is a neighbour :math:`c'` attaining
+    :math:`\min_{c'} \ell(c, c') + D(c')` over :func:`distance_field`'s moves (a
+    diagonal only between two finite side cells: a blocked side cell would be cut).
+    By the Bellman equation that minimum is :math:`D(c)`, so following the steps
+    from any reachable cell walks a shortest path and arrives at the goal after
+    :math:`D(c)` metres (up to rounding).
+
+    Shortest paths on a grid are rarely unique (the diagonal and straight moves of an
+    8-connected path can come in any order). Ties -- moves within ``tolerance`` [m]
+    of the minimum -- go to the neighbour with the largest ``prefer`` value (e.g. the
+    clearance of its centre, which keeps a path off the walls while it stays
+    shortest), then to the first in :func:`astar`'s move order.
+
+    Parameters
+    ----------
+    field : ndarray, shape (n_rows, n_cols)
+        A :func:`distance_field` (``inf`` where blocked or unreachable).
+    resolution : float
+        The map's cell size [m] (a straight step's length).
+    connectivity : 4 or 8
+        The connectivity the field was computed with.
+    prefer : ndarray, shape (n_rows, n_cols), optional
+        Tie-break score per cell (larger first); None: move order only.
+    tolerance : float
+        Path-length slack [m] within which two moves tie.
+
+    Returns
+    -------
+    next_cell : ndarray of intp, shape (n_rows * n_cols,)
+        Flat index (``row * n_cols + col``) of the next cell; ``-1`` at the goal and
+        at unreachable cells.
+    step_length : ndarray of float64, shape (n_rows * n_cols,)
+        Length [m] of that step (``0`` where there is none).
+    """
+    field = np.asarray(field, dtype=float)
+    if field.ndim != 2:
+        raise ValueError(f"descent_steps: field must be a 2-D array, got shape {field.shape}")
+    if connectivity not in (4, 8) or isinstance(connectivity, bool):
+        raise ValueError(f"descent_steps: connectivity={connectivity!r}; expected 4 or 8")
+    n_rows, n_cols = field.shape
+    if prefer is None:
+        prefer = np.zeros(field.shape)
+    prefer = np.asarray(prefer, dtype=float)
+    if prefer.shape != field.shape:
+        raise ValueError(f"descent_steps: prefer must have the field's shape {field.shape}, "
+                         f"got {prefer.shape}")
+    padded = np.pad(field, 1, constant_values=math.inf)
+    padded_prefer = np.pad(prefer, 1, constant_values=-math.inf)
+    finite = np.isfinite(padded)
+    moves = _MOVES if connectivity == 8 else _STRAIGHT
+    resolution_steps = []  # (d_row, d_col, D(c') + step length, step length, tie-break score)
+    rows, cols = np.indices(field.shape)
+    h = float(resolution)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"descent_steps: resolution must be a positive cell size in m, got {resolution!r}")
+    for d_row, d_col in moves:
+        value = padded[1 + d_row:1 + d_row + n_rows, 1 + d_col:1 + d_col + n_cols]
+        if d_row and d_col:
+            allowed = finite[1 + d_row:1 + d_row + n_rows, 1:1 + n_cols] \
+                & finite[1:1 + n_rows, 1 + d_col:1 + d_col + n_cols]
+            value = np.where(allowed, value, math.inf)
+            length = math.sqrt(2.0) * h
+        else:
+            length = h
+        score = padded_prefer[1 + d_row:1 + d_row + n_rows, 1 + d_col:1 + d_col + n_cols]
+        resolution_steps.append((d_row, d_col, value + length, length, score))
+    total = np.min(np.stack([t for _, _, t, _, _ in resolution_steps]), axis=0)
+    best_score = np.full(field.shape, -math.inf)
+    next_cell = np.full(field.shape, -1, dtype=np.intp)
+    step_length = np.zeros(field.shape)
+    moving = np.isfinite(field) & (field > 0)
+    for d_row, d_col, candidate, length, score in resolution_steps:
+        ties = moving & np.isfinite(candidate) & (candidate <= total + tolerance) & (score > best_score)
+        best_score = np.where(ties, score, best_score)
+        next_cell = np.where(ties, (rows + d_row) * n_cols + (cols + d_col), next_cell)
+        step_length = np.where(ties, length, step_length)
+    return next_cell.ravel(), step_length.ravel()
+
+
+def field_path(field: np.ndarray, resolution: float, start_cell: Cell, max_length: float = math.inf,
+               connectivity: int = 8) -> tuple[list[Cell], float]:
+    """Walk a shortest path down ``field`` from ``start_cell`` for up to ``max_length`` [m].
+
+    Follows :func:`descent_steps` until the goal, or until the length walked reaches
+    ``max_length`` (the first cell at or beyond it is the last one returned: the
+    *look-ahead point* of a path follower). Returns the cells (start included) and
+    the length walked [m]; from an unreachable cell, ``([start_cell], inf)``.
+    """
+    field = np.asarray(field, dtype=float)
+    row, col = (int(v) for v in start_cell)
+    if not (0 <= row < field.shape[0] and 0 <= col < field.shape[1]):
+        raise ValueError(f"field_path: start_cell {(row, col)} is outside the {field.shape} field")
+    if not math.isfinite(field[row, col]):
+        return [(row, col)], math.inf
+    next_cell, step_length = descent_steps(field, resolution, connectivity)
+    n_cols = field.shape[1]
+    cell, walked, path = row * n_cols + col, 0.0, [(row, col)]
+    while next_cell[cell] >= 0 and walked < max_length:
+        walked += step_length[cell]
+        cell = int(next_cell[cell])
+        path.append(divmod(cell, n_cols))
+    return path, walked

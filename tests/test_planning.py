@@ -17,6 +17,9 @@ from rlnav_edu.maps import OccupancyMap, load_map, parse_ascii_map
 from rlnav_edu.planning import (
     astar,
     bellman_backup,
+    descent_steps,
+    distance_field,
+    field_path,
     greedy_policy,
     policy_evaluation,
     policy_iteration,
@@ -308,3 +311,94 @@ def test_astar_matches_dijkstra_on_random_maps(data, n_rows, n_cols, connectivit
             assert abs(dr) + abs(dc) == 1
         if dr and dc:
             assert not occupied[r0 + dr, c0] and not occupied[r0, c0 + dc]
+
+
+# ============================================================ distance fields
+@settings(max_examples=60, deadline=None)
+@given(data=st.data(), n_rows=st.integers(2, 9), n_cols=st.integers(2, 9),
+       connectivity=st.sampled_from([4, 8]), resolution=st.sampled_from([1.0, 0.05, 0.3]))
+def test_distance_field_equals_astar_bit_for_bit_on_random_maps(data, n_rows, n_cols, connectivity,
+                                                                resolution):
+    cells = data.draw(st.lists(st.booleans(), min_size=n_rows * n_cols, max_size=n_rows * n_cols))
+    occupied = np.array(cells).reshape(n_rows, n_cols)
+    free_cells = [tuple(map(int, c)) for c in np.argwhere(~occupied)]
+    assume(free_cells)
+    goal = data.draw(st.sampled_from(free_cells))
+    grid = OccupancyMap(occupied, resolution=resolution)
+    field = distance_field(grid, goal, connectivity)
+    assert field.shape == grid.shape and field.dtype == np.float64
+    assert np.all(np.isinf(field[occupied]))
+    for cell in free_cells:
+        result = astar(grid, cell, goal, connectivity=connectivity)
+        if result is None:
+            assert math.isinf(field[cell])
+        else:
+            assert field[cell] == result[1]  # exactly: both count straight and diagonal moves
+
+
+def test_distance_field_by_hand_around_a_wall():
+    grid = parse_ascii_map(".....\n.###.\n.....\n")
+    field = distance_field(grid, (0, 0), connectivity=8)
+    assert field[0, 4] == 4.0
+    assert field[2, 0] == 2.0
+    # Every diagonal round the wall's ends cuts a wall corner: (1,0) -> (2,1) passes (1,1), and
+    # (0,3) -> (1,4) passes (1,3); so the paths are straight moves only.
+    assert field[2, 1] == 3.0
+    assert field[2, 4] == 6.0
+    assert field[1, 4] == 5.0
+    assert math.isinf(field[1, 2])
+    open_field = distance_field(parse_ascii_map("...\n...\n"), (0, 0), connectivity=8)
+    assert open_field[1, 2] == 1.0 + math.sqrt(2.0)
+    assert distance_field(parse_ascii_map("...\n...\n"), (0, 0), connectivity=4)[1, 2] == 3.0
+
+
+def test_distance_field_inflated_equals_astar_on_the_inflated_lab():
+    from rlnav_edu import collision
+
+    grid = load_map("lab")
+    radius = 0.17
+    inflated = collision.inflate(grid, radius)
+    free_cells = np.argwhere(~inflated.occupied)
+    rng = np.random.default_rng(3)
+    goal = tuple(int(v) for v in free_cells[rng.integers(len(free_cells))])
+    field = distance_field(grid, goal, 8, inflate=radius)
+    assert np.all(np.isinf(field[inflated.occupied]))
+    for index in rng.integers(len(free_cells), size=25):
+        cell = tuple(int(v) for v in free_cells[index])
+        result = astar(inflated, cell, goal, connectivity=8)
+        assert (math.isinf(field[cell]) if result is None else field[cell] == result[1])
+
+
+def test_distance_field_errors_are_explained():
+    grid = parse_ascii_map("..#\n...\n")
+    with pytest.raises(ValueError, match=r"goal_cell \(0, 2\) is occupied"):
+        distance_field(grid, (0, 2))
+    with pytest.raises(ValueError, match="outside the 2 x 3 map"):
+        distance_field(grid, (5, 0))
+    with pytest.raises(ValueError, match="connectivity=6"):
+        distance_field(grid, (0, 0), connectivity=6)
+    with pytest.raises(ValueError, match="inflate must be a radius >= 0"):
+        distance_field(grid, (0, 0), inflate=-1.0)
+    with pytest.raises(ValueError, match="blocked by the inflation"):
+        distance_field(parse_ascii_map(".....\n.....\n....#\n"), (1, 3), inflate=1.2)
+
+
+def test_descent_steps_walk_a_shortest_path_to_the_goal():
+    grid = load_map("four-rooms")
+    free_cells = [tuple(map(int, c)) for c in np.argwhere(~grid.occupied)]
+    goal = free_cells[len(free_cells) // 2]
+    field = distance_field(grid, goal, 8)
+    next_cell, step_length = descent_steps(field, grid.resolution)
+    assert next_cell[goal[0] * grid.n_cols + goal[1]] == -1
+    for cell in free_cells[::7]:
+        path, walked = field_path(field, grid.resolution, cell)
+        assert path[-1] == goal
+        assert walked == pytest.approx(field[cell], abs=1e-9)
+        for (r0, c0), (r1, c1) in itertools.pairwise(path):
+            assert field[r1, c1] < field[r0, c0]  # strictly downhill, through free cells only
+            assert not grid.occupied[r1, c1]
+            if r1 != r0 and c1 != c0:
+                assert not grid.occupied[r1, c0] and not grid.occupied[r0, c1]
+    short, walked = field_path(field, grid.resolution, free_cells[0], max_length=2.0)
+    assert walked >= 2.0 or short[-1] == goal
+    assert walked - step_length[short[-2][0] * grid.n_cols + short[-2][1]] < 2.0

@@ -34,6 +34,9 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # for tile coding. Both take the wrapper's keywords and every NavWorld option.
     "rlnav_edu/NavQuantized-v0": ("rlnav_edu.worlds.wrappers:quantized_nav", 500, {}),
     "rlnav_edu/NavSectors-v0": ("rlnav_edu.worlds.wrappers:sector_nav", 500, {}),
+    # Seed S1's world (rlnav_edu.worlds.greenhouse): the A4WD1 skid-steer rover, 104 LiDAR beams and
+    # a local goal on the distance field, in the bundled greenhouse map. 400 = Greenhouse's max_steps.
+    "rlnav_edu/Greenhouse-v0": ("rlnav_edu.worlds.greenhouse:Greenhouse", 400, {}),
 }
 
 

@@ -1,0 +1,59 @@
+"""Greenhouse-v0 (seed S1's world, 104 beams) steps per second, beside Nav-v0 (24 beams) in the same run.
+
+Both go through ``gymnasium.make``. Random actions end a greenhouse episode in a
+few steps (its aisles leave 0.23 m each side), so its step benchmark drives the
+world the way a trained policy does: a scripted follower of the local goal (turn
+on the spot until the local goal lies within 0.15 π of the heading, then drive
+forward), which reaches most goals, resets included. The reset (one distance
+field and local-goal table per episode) is timed on its own. Measure with
+``python -m pytest tests/benchmarks/test_bench_greenhouse.py --benchmark-enable``;
+steps/s = ``N_STEPS / mean``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import rlnav_edu  # noqa: F401  (registers the environments)
+from tests.benchmarks.rollout import replay
+
+N_STEPS = 5_000
+
+
+def follow_local_goal(env: gym.Env, n_steps: int) -> int:
+    """Step the scripted local-goal follower ``n_steps`` times; return the episodes finished."""
+    obs, _ = env.reset(seed=0)
+    step, reset = env.step, env.reset
+    episodes = 0
+    for _ in range(n_steps):
+        bearing = obs[2]
+        action = 0 if abs(bearing) < 0.15 else (3 if bearing > 0 else 4)
+        obs, _, terminated, truncated, _ = step(action)
+        if terminated or truncated:
+            episodes += 1
+            obs, _ = reset()
+    return episodes
+
+
+@pytest.mark.benchmark(group="greenhouse-step")
+def test_bench_nav_v0_random_actions(benchmark):
+    env = gym.make("rlnav_edu/Nav-v0")
+    actions = np.random.default_rng(0).integers(0, 5, N_STEPS).tolist()
+    assert benchmark(replay, env, actions) > 0
+
+
+@pytest.mark.benchmark(group="greenhouse-step")
+def test_bench_greenhouse_v0_local_goal_follower(benchmark):
+    env = gym.make("rlnav_edu/Greenhouse-v0")
+    assert env.unwrapped.lidar.n_beams == 104
+    assert benchmark(follow_local_goal, env, N_STEPS) > 0
+
+
+@pytest.mark.benchmark(group="greenhouse-reset")
+def test_bench_greenhouse_v0_reset(benchmark):
+    env = gym.make("rlnav_edu/Greenhouse-v0")
+    env.reset(seed=0)
+    obs, _ = benchmark(env.reset)
+    assert obs.shape == (107,)
