@@ -23,7 +23,7 @@ Initialisation (from a seeded :class:`numpy.random.Generator`):
 from __future__ import annotations
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 
 __all__ = [
     "INITS",
@@ -263,22 +263,30 @@ class Flatten(Layer):
 # --------------------------------------------------------------------------- Conv1d
 
 
-def _pad1d(x, padding, mode):
+def _pad_lc(x, padding, mode):
+    """Pad a channels-last signal (N, L, C) along L; always returns a new C-contiguous array."""
+    n, length, channels = x.shape
     if padding == 0:
-        return x
+        return np.ascontiguousarray(x)
+    padded = np.empty((n, length + 2 * padding, channels), dtype=x.dtype)
+    padded[:, padding : padding + length] = x
     if mode == "circular":
-        return np.concatenate([x[:, :, -padding:], x, x[:, :, :padding]], axis=2)
-    return np.pad(x, ((0, 0), (0, 0), (padding, padding)))
+        padded[:, :padding] = x[:, length - padding :]
+        padded[:, padding + length :] = x[:, :padding]
+    else:
+        padded[:, :padding] = 0
+        padded[:, padding + length :] = 0
+    return padded
 
 
-def _unpad1d(grad_padded, padding, mode):
-    """Adjoint of :func:`_pad1d`: cut the padding off, folding wrapped entries back."""
+def _unpad_lc(grad_padded, padding, mode):
+    """Adjoint of :func:`_pad_lc`: cut the padding off, folding wrapped entries back."""
     if padding == 0:
         return grad_padded
-    grad = grad_padded[:, :, padding:-padding].copy()
+    grad = grad_padded[:, padding:-padding]
     if mode == "circular":
-        grad[:, :, -padding:] += grad_padded[:, :, :padding]
-        grad[:, :, :padding] += grad_padded[:, :, -padding:]
+        grad[:, -padding:] += grad_padded[:, :padding]
+        grad[:, :padding] += grad_padded[:, -padding:]
     return grad
 
 
@@ -294,9 +302,20 @@ class Conv1d(Layer):
     :math:`s` is the stride. Output length :math:`L_{out} = \lfloor (L + 2p - K)/s \rfloor + 1`.
 
     Computed as one matrix product on the unfolded input ("im2col"): columns of
-    shape ``(N * L_out, C_in * K)`` times ``W.reshape(C_out, C_in * K).T``. The
-    backward pass is the same product transposed, and "col2im" adds each
-    column's gradient back to the K input positions it was read from.
+    shape ``(N * L_out, K * C_in)`` times the weights as a ``(K * C_in, C_out)``
+    matrix. The backward pass is the same product transposed, and "col2im" adds
+    each column's gradient back to the K input positions it was read from.
+
+    The work is done in the *channels-last* layout ``(N, L, C)``
+    (:meth:`forward_lc`, :meth:`predict_lc`, :meth:`backward_lc`, which
+    :class:`~rlnav_edu.nn.network.TwoStreamNet` chains directly): there a window
+    of K positions is one contiguous run of ``K * C_in`` numbers, so the columns
+    are a strided *view* of the padded input copied once in long runs, and the
+    product's ``(N * L_out, C_out)`` result already is the next layer's input.
+    (The channels-first im2col gathers runs of only K numbers and transposes the
+    output back: S1's LiDAR stream spent more time in those copies than in its
+    matrix products.) :meth:`forward` / :meth:`backward` keep PyTorch's
+    ``(N, C, L)`` layout and transpose around the channels-last core.
 
     Parameters
     ----------
@@ -353,56 +372,98 @@ class Conv1d(Layer):
         self.grad_W = np.zeros_like(self.W)
         self.grad_b = np.zeros_like(self.b)
         self._cache = None
+        self._ones = np.ones(0, dtype=dtype)
 
     def output_length(self, length: int) -> int:
         r""":math:`L_{out} = \lfloor (L + 2p - K)/s \rfloor + 1`."""
         return (length + 2 * self.padding - self.kernel_size) // self.stride + 1
 
-    def _columns(self, x):
-        if x.ndim != 3 or x.shape[1] != self.in_channels:
-            raise ValueError(f"Conv1d expects input (N, {self.in_channels}, L), got shape {x.shape}")
-        if self.padding_mode == "circular" and self.padding > x.shape[2]:
-            raise ValueError(f"circular padding {self.padding} is longer than the signal ({x.shape[2]})")
-        x_padded = _pad1d(x, self.padding, self.padding_mode)
-        if x_padded.shape[2] < self.kernel_size:
-            raise ValueError(f"Conv1d input of length {x.shape[2]} is shorter than the kernel")
-        windows = sliding_window_view(x_padded, self.kernel_size, axis=2)[:, :, :: self.stride, :]
-        n, _, l_out, _ = windows.shape
-        columns = windows.transpose(0, 2, 1, 3).reshape(n * l_out, self.in_channels * self.kernel_size)
+    def weight_matrix(self) -> np.ndarray:
+        """The weights as a ``(K * C_in, C_out)`` matrix: row ``k * C_in + c`` holds ``W[:, c, k]``."""
+        k, c_in, c_out = self.kernel_size, self.in_channels, self.out_channels
+        return self.W.transpose(2, 1, 0).reshape(k * c_in, c_out)
+
+    def _columns_lc(self, x):
+        """im2col in the channels-last layout: ``(N, L, C_in)`` -> ``(N * L_out, K * C_in)``."""
+        if x.ndim != 3 or x.shape[2] != self.in_channels:
+            raise ValueError(f"Conv1d expects channels-last input (N, L, {self.in_channels}), got {x.shape}")
+        if self.padding_mode == "circular" and self.padding > x.shape[1]:
+            raise ValueError(f"circular padding {self.padding} is longer than the signal ({x.shape[1]})")
+        x_padded = _pad_lc(x, self.padding, self.padding_mode)
+        n, padded_length, channels = x_padded.shape
+        if padded_length < self.kernel_size:
+            raise ValueError(f"Conv1d input of length {x.shape[1]} is shorter than the kernel")
+        l_out = (padded_length - self.kernel_size) // self.stride + 1
+        step_n, step_l, step_c = x_padded.strides
+        windows = as_strided(
+            x_padded,
+            shape=(n, l_out, self.kernel_size * channels),
+            strides=(step_n, self.stride * step_l, step_c),
+            writeable=False,
+        )
+        columns = np.empty((n * l_out, self.kernel_size * channels), dtype=x_padded.dtype)
+        columns.reshape(windows.shape)[...] = windows  # the one copy, in runs of K * C_in
         return columns, x_padded.shape, l_out
 
-    def _apply(self, columns, n, l_out):
-        weight = self.W.reshape(self.out_channels, -1)
-        y = np.dot(columns, weight.T)
+    def _apply_lc(self, columns, n, l_out):
+        y = np.dot(columns, self.weight_matrix())
         y += self.b
-        return np.ascontiguousarray(y.reshape(n, l_out, self.out_channels).transpose(0, 2, 1))
+        return y.reshape(n, l_out, self.out_channels)
 
-    def forward(self, x):
-        columns, padded_shape, l_out = self._columns(x)
+    def forward_lc(self, x):
+        """Forward pass on a channels-last signal: ``(N, L, C_in)`` -> C-contiguous ``(N, L_out, C_out)``."""
+        columns, padded_shape, l_out = self._columns_lc(x)
         self._cache = (columns, padded_shape, l_out)
-        return self._apply(columns, x.shape[0], l_out)
+        return self._apply_lc(columns, x.shape[0], l_out)
 
-    def predict(self, x):
-        columns, _, l_out = self._columns(x)
-        return self._apply(columns, x.shape[0], l_out)
+    def predict_lc(self, x):
+        """:meth:`forward_lc` without caching anything (inference)."""
+        columns, _, l_out = self._columns_lc(x)
+        return self._apply_lc(columns, x.shape[0], l_out)
 
-    def backward(self, grad_out, input_grad=True):
-        r""":math:`\partial L/\partial W = G^\top X_{col}`, :math:`\partial L/\partial b = \sum G`,
-        :math:`\partial L/\partial X_{col} = G W`, then col2im (and un-padding)."""
+    def backward_lc(self, grad_out, input_grad=True):
+        r"""Backward pass of :meth:`forward_lc`; ``grad_out`` (N, L_out, C_out), returns (N, L, C_in) or None.
+
+        With :math:`X` the columns, :math:`M` the weight matrix and :math:`G` the
+        output gradient as an ``(N * L_out, C_out)`` matrix:
+        :math:`\partial L/\partial M = X^\top G`, :math:`\partial L/\partial b = \sum_r G_r`,
+        :math:`\partial L/\partial X = G M^\top`, then col2im (and un-padding).
+        """
         columns, padded_shape, l_out = self._cache
         n = padded_shape[0]
-        grad = grad_out.transpose(0, 2, 1).reshape(n * l_out, self.out_channels)
-        self.grad_W[...] = np.dot(grad.T, columns).reshape(self.grad_W.shape)
-        np.sum(grad, axis=0, out=self.grad_b)
+        grad = np.ascontiguousarray(grad_out).reshape(n * l_out, self.out_channels)
+        grad_matrix = np.dot(columns.T, grad)  # (K * C_in, C_out)
+        grad_matrix = grad_matrix.reshape(self.kernel_size, self.in_channels, self.out_channels)
+        self.grad_W[...] = grad_matrix.transpose(2, 1, 0)
+        if self._ones.shape[0] != grad.shape[0] or self._ones.dtype != grad.dtype:
+            self._ones = np.ones(grad.shape[0], dtype=grad.dtype)
+        np.dot(self._ones, grad, out=self.grad_b)
         if not input_grad:
             return None
-        grad_columns = np.dot(grad, self.W.reshape(self.out_channels, -1))
-        grad_columns = grad_columns.reshape(n, l_out, self.in_channels, self.kernel_size)
+        grad_columns = np.dot(grad, self.weight_matrix().T)
+        grad_columns = grad_columns.reshape(n, l_out, self.kernel_size, self.in_channels)
         grad_padded = np.zeros(padded_shape, dtype=grad_columns.dtype)
         stop = self.stride * (l_out - 1) + 1
         for k in range(self.kernel_size):
-            grad_padded[:, :, k : k + stop : self.stride] += grad_columns[:, :, :, k].transpose(0, 2, 1)
-        return _unpad1d(grad_padded, self.padding, self.padding_mode)
+            grad_padded[:, k : k + stop : self.stride] += grad_columns[:, :, k]
+        return _unpad_lc(grad_padded, self.padding, self.padding_mode)
+
+    def _check_ncl(self, x):
+        if x.ndim != 3 or x.shape[1] != self.in_channels:
+            raise ValueError(f"Conv1d expects input (N, {self.in_channels}, L), got shape {x.shape}")
+        return x.transpose(0, 2, 1)
+
+    def forward(self, x):
+        """``(N, C_in, L)`` -> ``(N, C_out, L_out)``, keeping what :meth:`backward` needs."""
+        return np.ascontiguousarray(self.forward_lc(self._check_ncl(x)).transpose(0, 2, 1))
+
+    def predict(self, x):
+        return np.ascontiguousarray(self.predict_lc(self._check_ncl(x)).transpose(0, 2, 1))
+
+    def backward(self, grad_out, input_grad=True):
+        r"""Write ``grad_W``, ``grad_b``; return :math:`\partial L/\partial x`, (N, C_in, L) (or None)."""
+        grad = self.backward_lc(grad_out.transpose(0, 2, 1), input_grad)
+        return None if grad is None else np.ascontiguousarray(grad.transpose(0, 2, 1))
 
     def __repr__(self) -> str:
         return (

@@ -20,6 +20,7 @@ from __future__ import annotations
 from itertools import pairwise
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from rlnav_edu.nn.layers import Conv1d, DuelingHead, Flatten, Layer, Linear, ReLU
 
@@ -229,6 +230,9 @@ class TwoStreamNet(Network):
     goal_dim, n_beams, n_actions : int
     goal_hidden : sequence of int, default (64, 128)
     channels, kernels, paddings : sequences of int, default (32, 64, 128), (16, 9, 4), (1, 0, 0)
+    strides : sequence of int, optional
+        Stride of each ``Conv1d`` (default 1 each, as S1); stride 2 halves a
+        stream's length and the head's first layer with it (a lean network).
     head : sequence of int, default (256, 128, 64)
     padding_mode : {"zeros", "circular"}
     dueling : bool
@@ -246,6 +250,7 @@ class TwoStreamNet(Network):
         channels=(32, 64, 128),
         kernels=(16, 9, 4),
         paddings=(1, 0, 0),
+        strides=None,
         head=(256, 128, 64),
         padding_mode="zeros",
         dueling=False,
@@ -253,8 +258,9 @@ class TwoStreamNet(Network):
         dtype=np.float32,
         init="he",
     ):
-        if not len(channels) == len(kernels) == len(paddings):
-            raise ValueError("channels, kernels and paddings must have the same length")
+        strides = (1,) * len(channels) if strides is None else tuple(int(s) for s in strides)
+        if not len(channels) == len(kernels) == len(paddings) == len(strides):
+            raise ValueError("channels, kernels, paddings and strides must have the same length")
         rng = np.random.default_rng(seed)
         self.goal_dim, self.n_beams, self.n_actions = int(goal_dim), int(n_beams), int(n_actions)
         goal_sizes = [self.goal_dim, *goal_hidden]
@@ -263,9 +269,10 @@ class TwoStreamNet(Network):
             self.goal_layers += [Linear(n_in, n_out, rng=rng, init=init, dtype=dtype), ReLU()]
         self.lidar_layers: list[Layer] = []
         length, c_in = self.n_beams, 1
-        for c_out, k, p in zip(channels, kernels, paddings):
+        for c_out, k, p, stride in zip(channels, kernels, paddings, strides):
             conv = Conv1d(
-                c_in, c_out, k, padding=p, padding_mode=padding_mode, rng=rng, init=init, dtype=dtype
+                c_in, c_out, k, stride=stride, padding=p, padding_mode=padding_mode, rng=rng, init=init,
+                dtype=dtype,
             )
             length = conv.output_length(length)
             if length < 1:
@@ -292,6 +299,7 @@ class TwoStreamNet(Network):
             "channels": list(channels),
             "kernels": list(kernels),
             "paddings": list(paddings),
+            "strides": list(strides),
             "head": list(head),
             "padding_mode": padding_mode,
             "dueling": bool(dueling),
@@ -300,37 +308,104 @@ class TwoStreamNet(Network):
         }
 
     def _split(self, x):
+        """Split ``x`` (N, goal_dim + n_beams): goal (N, goal_dim), channels-last scan (N, n_beams, 1)."""
         x = np.asarray(x, dtype=self.dtype)
         if x.ndim != 2 or x.shape[1] != self.goal_dim + self.n_beams:
             raise ValueError(
                 f"TwoStreamNet expects input (N, {self.goal_dim + self.n_beams}) = goal + beams, "
                 f"got {x.shape}"
             )
-        return x[:, : self.goal_dim], x[:, None, self.goal_dim :]
+        return x[:, : self.goal_dim], x[:, self.goal_dim :, None]
+
+    def _pairs(self, layers):
+        """``(Linear or Conv1d, ReLU)`` pairs of a stream (its trailing Flatten / output layer left out)."""
+        return list(zip(layers[0:-1:2], layers[1::2]))
+
+    def _features(self, goal_features, scan_features):
+        """Concatenate the goal features and the flattened scan features in one copy.
+
+        ``scan_features`` is channels-last ``(N, L, C)``; the head reads it in
+        PyTorch's flattening order (channel-major, ``c * L + l``), so the copy
+        transposes it into place.
+        """
+        n, length, channels = scan_features.shape
+        features = np.empty((n, self.n_goal_features + self.n_lidar_features), dtype=self.dtype)
+        features[:, : self.n_goal_features] = goal_features
+        row, item = features.strides
+        lidar_block = as_strided(
+            features[:, self.n_goal_features :],
+            shape=(n, channels, length),
+            strides=(row, length * item, item),
+        )
+        np.copyto(lidar_block, scan_features.transpose(0, 2, 1))
+        return features
+
+    def _run(self, x, keep):
+        """Forward pass; ``keep`` caches what :meth:`backward` needs (ReLUs in place on fresh outputs)."""
+        goal, scan = self._split(x)
+        h = goal
+        for linear, relu in self._pairs(self.goal_layers):
+            h = linear.forward(h) if keep else linear.predict(h)
+            np.maximum(h, 0, out=h)
+            if keep:
+                relu._y = h
+        s = scan
+        for conv, relu in self._pairs(self.lidar_layers):
+            s = conv.forward_lc(s) if keep else conv.predict_lc(s)
+            np.maximum(s, 0, out=s)
+            if keep:
+                relu._y = s
+        h = self._features(h, s)
+        for linear, relu in self._pairs(self.head_layers):
+            h = linear.forward(h) if keep else linear.predict(h)
+            np.maximum(h, 0, out=h)
+            if keep:
+                relu._y = h
+        out = self.head_layers[-1]
+        return out.forward(h) if keep else out.predict(h)
 
     def forward(self, x):
-        goal, scan = self._split(x)
-        goal_features = _forward(self.goal_layers, goal)
-        features = np.concatenate([goal_features, _forward(self.lidar_layers, scan)], axis=1)
-        return _forward(self.head_layers, features)
+        """Forward pass, keeping what ``backward`` needs. ``x``: (N, goal_dim + n_beams) -> (N, n_actions)."""
+        return self._run(x, keep=True)
 
     def predict(self, x):
+        """Inference (nothing cached); ``x`` may be one observation (goal_dim + n_beams,)."""
         x = np.asarray(x, dtype=self.dtype)
         single = x.ndim == 1
-        goal, scan = self._split(x[None] if single else x)
-        goal_features = _predict(self.goal_layers, goal)
-        features = np.concatenate([goal_features, _predict(self.lidar_layers, scan)], axis=1)
-        q = _predict(self.head_layers, features)
+        q = self._run(x[None] if single else x, keep=False)
         return q[0] if single else q
 
     def backward(self, grad_out, input_grad=True):
-        """Backpropagate through the head, then each stream; concatenation splits the gradient."""
-        grad_features = _backward(self.head_layers, grad_out)
-        grad_goal = _backward(self.goal_layers, grad_features[:, : self.n_goal_features], input_grad)
-        grad_scan = _backward(self.lidar_layers, grad_features[:, self.n_goal_features :], input_grad)
+        r"""Backpropagate through the head, then each stream; concatenation splits the gradient.
+
+        Each ReLU's backward :math:`\partial L/\partial x = \partial L/\partial y \cdot [y > 0]`
+        is applied in place to the fresh gradient its layer above returned; the
+        LiDAR stream runs channels-last (see :class:`~rlnav_edu.nn.layers.Conv1d`).
+        ``input_grad=False`` skips the gradients with respect to the input (the
+        first ``Linear``'s and the first ``Conv1d``'s) and returns None.
+        """
+        grad = self.head_layers[-1].backward(grad_out)
+        for linear, relu in reversed(self._pairs(self.head_layers)):
+            grad *= relu._y > 0
+            grad = linear.backward(grad)
+        grad_goal = grad[:, : self.n_goal_features]
+        pairs = self._pairs(self.goal_layers)
+        for i in range(len(pairs) - 1, -1, -1):
+            linear, relu = pairs[i]
+            grad_goal *= relu._y > 0
+            grad_goal = linear.backward(grad_goal, input_grad=input_grad or i > 0)
+        conv_last = self._pairs(self.lidar_layers)[-1][1]._y
+        n, length, channels = conv_last.shape
+        grad_scan = grad[:, self.n_goal_features :].reshape(n, channels, length)
+        grad_scan = np.ascontiguousarray(grad_scan.transpose(0, 2, 1))
+        pairs = self._pairs(self.lidar_layers)
+        for i in range(len(pairs) - 1, -1, -1):
+            conv, relu = pairs[i]
+            grad_scan *= relu._y > 0
+            grad_scan = conv.backward_lc(grad_scan, input_grad=input_grad or i > 0)
         if not input_grad:
             return None
-        return np.concatenate([grad_goal, grad_scan[:, 0, :]], axis=1)
+        return np.concatenate([grad_goal, grad_scan[:, :, 0]], axis=1)
 
 
 def build_network(config: dict, seed=None) -> Network:
