@@ -225,6 +225,16 @@ class TwoStreamNet(Network):
     parameters, the count of S1's Figure 14. ``padding_mode="circular"`` wraps a
     360° scan around instead of padding it with zeros.
 
+    Speed: the LiDAR stream runs channels-last, ``(N, L, C)``, from the scan
+    (a view of ``x``) to the last ``Conv1d`` (see :class:`~rlnav_edu.nn.layers.Conv1d`);
+    one copy transposes its output into the head's input row, in PyTorch's
+    flattening order (channel-major), so weights and saved agents are unchanged.
+    ReLUs act in place on the fresh outputs of the layers before them, forward
+    and backward. Nearly all the time is then in BLAS products: with S1's sizes
+    a forward pass of 64 observations is 0.44 G multiply-adds, three quarters
+    of them in ``Conv1d(64, 128, 4)`` and ``Linear(10368, 256)``
+    (``docs/nn.md``, "Speed", has the measured times against torch).
+
     Parameters
     ----------
     goal_dim, n_beams, n_actions : int
