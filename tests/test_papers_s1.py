@@ -26,7 +26,7 @@ def test_agents_are_double_dqns_on_two_stream_networks():
     lean = s1.make_agent("collision-replay", 0, s1.QUICK)
     uniform = s1.make_agent("uniform-replay", 0, s1.QUICK)
     assert paper.online.flat_params.size == 2_756_453  # S1 Fig. 14
-    assert lean.online.flat_params.size == uniform.online.flat_params.size == 185_325
+    assert lean.online.flat_params.size == uniform.online.flat_params.size == 54_253
     assert paper.double and lean.double and paper.algo == "ddqn"
     assert lean.replay_kind == "collision" and uniform.replay_kind == "uniform"
     assert lean.scheduler is not None and lean.batch_size == 64  # Adam + StepLR, batch 64 (S1 11.3.1)

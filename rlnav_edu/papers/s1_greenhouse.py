@@ -95,9 +95,10 @@ PAPER = {
 #: The thesis's network (Fig. 14): TwoStreamNet's defaults, 2,756,453 parameters.
 PAPER_NET: dict = {}
 #: The sweep's lean network: the same two streams and head depth with fewer filters and
-#: units (channels 8/16/16, goal 32 -> 64, head 128 -> 64), 185,325 parameters, so that
-#: five paired seeds of both replays fit the CPU budget. See docs/papers.md for its cost.
-LEAN_NET: dict = {"goal_hidden": (32, 64), "channels": (8, 16, 16), "head": (128, 64)}
+#: units, the first two convolutions at stride 2 (channels 8/16/16, strides 2/2/1, goal
+#: 32 -> 64, head 128 -> 64), 54,253 parameters: an update costs about 1/15 of the thesis
+#: network's (docs/nn.md), so five paired seeds of both replays fit the CPU budget.
+LEAN_NET: dict = {"goal_hidden": (32, 64), "channels": (8, 16, 16), "strides": (2, 2, 1), "head": (128, 64)}
 
 #: DQN settings (S1 gives batch 64, Adam, StepLR every 500 steps and nothing else; the
 #: rest are ours, chosen by single-seed probes, see docs/papers.md).

@@ -384,6 +384,7 @@ class Greenhouse(NavWorld):
         min_path_distance: float = 3.0,
         progress: float = 1.0,
         margin: float = 0.1,
+        observe_range: float | None = 3.0,
         eval_pairs: bool = True,
         dt: float = 0.5,
         radius: float | None = None,
@@ -429,6 +430,15 @@ class Greenhouse(NavWorld):
             "min_path_distance": self.min_path_distance,
             "margin": margin,
         }
+        if observe_range is None:
+            observe_range = self.lidar.max_range
+        observe_range = positive("Greenhouse", observe_range, "observe_range", "m")
+        if not self.lidar.min_range < observe_range <= self.lidar.max_range:
+            raise ValueError(f"Greenhouse: observe_range must lie in ({self.lidar.min_range}, "
+                             f"{self.lidar.max_range}] m (the sensor's range), got {observe_range!r}")
+        self.observe_range = observe_range
+        self._range_scale = 2.0 / (observe_range - self.lidar.min_range)
+        self._range_offset = -1.0 - self.lidar.min_range * self._range_scale
         n_beams = self.lidar.n_beams
         self.observation_space = spaces.Box(-1.0, 1.0, (n_beams + 3,), dtype=np.float32)
         self._snap = snap_table(self.map, self.plan_radius)
@@ -615,7 +625,9 @@ class Greenhouse(NavWorld):
         obs[0] = 2.0 * min(distance, self.goal_distance_cap) / self.goal_distance_cap - 1.0
         obs[1] = 2.0 * min(local_distance, self.look_ahead) / self.look_ahead - 1.0
         obs[2] = self._bearing / math.pi
-        obs[3:] = self.ranges * self._range_scale + self._range_offset
+        np.minimum(self.ranges, self.observe_range, out=obs[3:])
+        obs[3:] *= self._range_scale
+        obs[3:] += self._range_offset
         return obs
 
     def _extra_info(self) -> dict[str, Any]:
