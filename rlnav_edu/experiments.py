@@ -6,7 +6,7 @@ through the protocol of :mod:`rlnav_edu.agents.base` (``start`` / ``step`` /
 
 One row per episode, with the columns
 
-============  ============================================================
+============= ============================================================
 ``episode``   0, 1, 2, ... (int)
 ``return``    undiscounted sum of rewards :math:`\\sum_t R_{t+1}` (float)
 ``length``    environment steps in the episode (int)
@@ -17,7 +17,7 @@ One row per episode, with the columns
 ``collision`` True if ``info["collision"]`` was True at any step of the
               episode; False where the env does not report it
 ``seed``      the seed given to the first ``env.reset`` (nullable int)
-============  ============================================================
+============= ============================================================
 
 plus any items of ``agent.episode_stats()`` when the agent has that method
 (DQN reports ``loss``, ``q_mean``, ``epsilon``).

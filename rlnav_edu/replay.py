@@ -15,7 +15,7 @@ A transition is ``(obs, action, reward, next_obs, terminated)``: ``terminated``
 means the episode really ended (no bootstrap). A time-limit truncation is
 stored with ``terminated=False``: its target still bootstraps from ``next_obs``.
 
-``sample(batch_size, rng)`` returns a dict of arrays ``obs`` (B, *obs_shape),
+``sample(batch_size, rng)`` returns a dict of arrays ``obs`` ``(B, *obs_shape)``,
 ``actions`` (B,) int64, ``rewards`` (B,) float32, ``next_obs``, ``terminated`` (B,) bool,
 ``indices`` (B,) int64, and, where they apply, ``discount`` (B,) float32 (n-step:
 :math:`\gamma^k` for the k rewards summed), ``weights`` (prioritized) and

@@ -65,7 +65,7 @@ def student_t_cdf(t: float, df: float) -> float:
 
 
 def student_t_ppf(q: float, df: float) -> float:
-    """The ``q`` quantile of Student's t (bisection on the CDF, |error| < 1e-12).
+    """The ``q`` quantile of Student's t (bisection on the CDF, ``|error| < 1e-12``).
 
     ``student_t_ppf(0.975, 4)`` is 2.776..., the factor of a 95% interval from 5 seeds.
     """

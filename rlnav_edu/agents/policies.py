@@ -113,7 +113,7 @@ def greedy_probabilities(values) -> np.ndarray:
 
 
 def epsilon_greedy_probabilities(values, epsilon: float) -> np.ndarray:
-    """π(·|s) of :func:`epsilon_greedy` (the formula in its docstring), shape (n_actions,).
+    """``π(·|s)`` of :func:`epsilon_greedy` (the formula in its docstring), shape (n_actions,).
 
     Expected SARSA averages its target over exactly these probabilities.
     """

@@ -152,7 +152,7 @@ class Sequential(Network):
 
 
 class MLP(Sequential):
-    """Multi-layer perceptron ``Linear -> ReLU -> ... -> Linear`` (or a dueling output).
+    """Multi-layer perceptron ``Linear -> ReLU -> … -> Linear`` (or a dueling output).
 
     Parameters
     ----------

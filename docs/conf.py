@@ -1,0 +1,132 @@
+"""Sphinx configuration: the rlnav_edu site (docs pages, executed lessons, API reference).
+
+Build: ``sphinx-build -W --keep-going -b html docs docs/_build/html`` (README). Every
+warning fails the build, and so does a notebook cell that raises.
+
+- Pages: the Markdown files in this folder (MyST).
+- Lessons: ``docs/notebooks`` is a link to ``../notebooks``; every ``notebooks/*.ipynb``
+  is executed by the build (``nb_execution_mode = "force"``: the figures on the site
+  come from the code as it is now, never from a cache). The student notebooks in
+  ``notebooks/exercises/`` are shown as handed out, unexecuted.
+  The test suite executes each lesson once and hands the executed copies to its build
+  through ``RLNAV_EDU_EXECUTED_NOTEBOOKS`` (a folder of ``<stem>.ipynb``): a copy whose
+  code cells equal the source's is rendered as it is, instead of being run twice.
+- API reference: ``_ext/apigen.py`` writes ``api/<module>.rst`` for every public module
+  found by walking the package, so new modules appear with nothing to edit.
+- Nothing is fetched from the network: no intersphinx; MathJax is served from the
+  site's own ``_static/mathjax`` (``sphinx-mathjax-offline``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+sys.path.insert(0, str(DOCS / "_ext"))
+
+import rlnav_edu  # noqa: E402
+
+project = "rlnav_edu"
+author = "rlnav_edu developers"
+copyright = "rlnav_edu developers"  # noqa: A001
+release = version = rlnav_edu.__version__
+
+extensions = [
+    "myst_nb",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",
+    "numpydoc",
+    "apigen",
+]
+
+exclude_patterns = [
+    "_build",
+    "**.ipynb_checkpoints",
+    "notebooks/exercises/*/**",  # nbgrader's own folders (source/, release/...) are not pages
+    "README.md",
+]
+templates_path: list[str] = []
+suppress_warnings: list[str] = []
+nitpicky = False
+
+# --- MyST and MyST-NB --------------------------------------------------------------
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
+myst_heading_anchors = 3
+nb_execution_mode = "force"
+nb_execution_excludepatterns = ["notebooks/exercises/*"]
+nb_execution_timeout = 600
+nb_execution_in_temp = True  # files a lesson writes land in a temporary folder
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_merge_streams = True
+
+# --- autodoc, autosummary, numpydoc -----------------------------------------------------
+autosummary_generate = False  # the pages are apigen's; autosummary only draws tables
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"  # numpydoc's Parameters sections carry the types
+autodoc_inherit_docstrings = False
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_attributes_as_param_list = True
+
+# --- HTML -----------------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = "rlnav_edu"
+html_static_path: list[str] = []
+html_theme_options = {
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "header_links_before_dropdown": 6,
+}
+html_show_sourcelink = False
+
+
+# --- Reusing the suite's executed lessons ---------------------------------------------
+def _code_sources(notebook: dict) -> list[str]:
+    return ["".join(cell["source"]) for cell in notebook["cells"] if cell["cell_type"] == "code"]
+
+
+def _use_executed_copy(app, docname: str, source: list[str]) -> None:
+    """Render the suite's executed copy of a lesson instead of executing it again."""
+    folder = os.environ.get("RLNAV_EDU_EXECUTED_NOTEBOOKS")
+    if not folder or not docname.startswith("notebooks/") or docname.count("/") != 1:
+        return
+    copy = Path(folder) / (docname.split("/", 1)[1] + ".ipynb")
+    if not copy.exists():
+        return
+    executed = json.loads(copy.read_text())
+    if _code_sources(executed) != _code_sources(json.loads(source[0])):
+        raise RuntimeError(f"{copy} was executed from other code than {docname}.ipynb; re-execute it")
+    executed["metadata"].setdefault("mystnb", {})["execution_mode"] = "off"
+    source[0] = json.dumps(executed)
+
+
+# --- Gymnasium's docstring sections ----------------------------------------------------
+_GYMNASIUM_SECTION = re.compile(r"^(\s*)## (\S.*)$")
+
+
+def _gymnasium_sections(app, what, name, obj, options, lines: list[str]) -> None:
+    """Environment classes use Gymnasium's ``## Description`` / ``## Action Space`` ...
+    headings (Markdown, as gymnasium's own envs do); show them as rubrics, with the
+    blank line reStructuredText needs before the section's body."""
+    converted: list[str] = []
+    for line in lines:
+        match = _GYMNASIUM_SECTION.match(line)
+        if match:
+            if converted and converted[-1].strip():
+                converted.append("")
+            converted += [f"{match.group(1)}.. rubric:: {match.group(2)}", ""]
+        else:
+            converted.append(line)
+    lines[:] = converted
+
+
+def setup(app):
+    app.connect("source-read", _use_executed_copy)
+    app.connect("autodoc-process-docstring", _gymnasium_sections, priority=400)
