@@ -32,7 +32,7 @@ import rlnav_edu  # noqa: E402
 
 project = "rlnav_edu"
 author = "rlnav_edu developers"
-copyright = "rlnav_edu developers"  # noqa: A001
+copyright = "rlnav_edu developers"
 release = version = rlnav_edu.__version__
 
 extensions = [
@@ -65,6 +65,9 @@ nb_execution_in_temp = True  # files a lesson writes land in a temporary folder
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
+# Lessons show their figures as PNG outputs: matplotlib's inline backend, as in Jupyter,
+# whatever MPLBACKEND the build was started with (under Agg a kernel displays nothing).
+os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
 
 # --- autodoc, autosummary, numpydoc -----------------------------------------------------
 autosummary_generate = False  # the pages are apigen's; autosummary only draws tables

@@ -21,3 +21,11 @@ def _close_figures():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+@pytest.fixture(scope="session")
+def executed_lesson(tmp_path_factory):
+    """``executed_lesson(path)``: the lesson executed once per session (tests/notebook_tools.py)."""
+    from tests.notebook_tools import LessonRuns
+
+    return LessonRuns(tmp_path_factory.mktemp("executed-lessons"))

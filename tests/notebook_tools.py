@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import pytest
 
 
@@ -22,3 +25,42 @@ def text_outputs(notebook) -> str:
     """Everything the code cells of an executed notebook printed or displayed as text."""
     return "".join(output.get("text", "") + str(output.get("data", {}).get("text/plain", ""))
                    for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs)
+
+
+INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
+
+
+class LessonRuns:
+    """Each lesson notebook executed at most once per test session.
+
+    ``runs(path)`` executes ``path`` (in its own working folder) the first time it is
+    asked for and returns the executed notebook. It runs as in Jupyter, with
+    matplotlib's inline backend (headless too: figures become PNG outputs; under
+    ``MPLBACKEND=Agg`` a notebook shows no figure at all). The executed copy is also
+    written to ``folder / f"{path.stem}.ipynb"``, which is what the documentation build renders
+    (``RLNAV_EDU_EXECUTED_NOTEBOOKS`` in ``docs/conf.py``), so the suite runs every
+    lesson once whether the notebook tests or the docs build asks first.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self._runs: dict[Path, object] = {}
+
+    def __call__(self, path: Path):
+        path = Path(path).resolve()
+        if path not in self._runs:
+            nbformat = pytest.importorskip("nbformat")
+            workdir = self.folder / f"{path.stem}.cwd"
+            workdir.mkdir(exist_ok=True)
+            saved = os.environ.get("MPLBACKEND")
+            os.environ["MPLBACKEND"] = INLINE_BACKEND  # the kernel inherits this process's env
+            try:
+                executed = execute_notebook(nbformat.read(path, as_version=4), workdir)
+            finally:
+                if saved is None:
+                    del os.environ["MPLBACKEND"]
+                else:
+                    os.environ["MPLBACKEND"] = saved
+            nbformat.write(executed, self.folder / f"{path.stem}.ipynb")
+            self._runs[path] = executed
+        return self._runs[path]

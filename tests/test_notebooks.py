@@ -8,8 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from tests.notebook_tools import execute_notebook
-
 nbformat = pytest.importorskip("nbformat")
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
@@ -36,6 +34,6 @@ def test_lesson_imports_only_the_package_and_its_dependencies(path):
 
 
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
-def test_lesson_runs_headless(path, tmp_path, monkeypatch):
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    execute_notebook(nbformat.read(path, as_version=4), tmp_path)
+def test_lesson_runs_headless(path, executed_lesson):
+    # Executed once per session; the docs build (tests/test_docs.py) renders the same run.
+    executed_lesson(path)

@@ -9,10 +9,10 @@ A module added later appears on the next build with nothing to edit.
 Home: the public module that defines an object (a function or class's
 ``__module__``, a constant's top-level assignment). An object defined in a private
 module (``exercises/_checking.py``) lives on the page of the public package that
-exports it (``rlnav_edu.exercises``); one no public module exports is internal. Re-exports (``rlnav_edu.agents.Sarsa``) are
-listed on the package page as links to the home page, so nothing is documented
-twice. :func:`public_api` is what ``tests/test_docs.py`` checks the built site
-against.
+exports it (``rlnav_edu.exercises``); one no public module exports is internal.
+Re-exports (``rlnav_edu.agents.Sarsa``) are listed on the package page as links to
+the home page, so nothing is documented twice. ``tests/test_docs.py`` checks the
+built site against its own walk of the package.
 """
 
 from __future__ import annotations
