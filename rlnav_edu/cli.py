@@ -9,7 +9,8 @@ on each documents every flag. Results go to a folder (``--out``): CSV files,
 Mistakes end with exactly one line on stderr naming the bad value and what was
 expected, exit status 2 and nothing written: unknown worlds or algorithms, an
 algorithm that cannot handle the world's spaces, a missing or corrupt agent
-file. Bad flags exit 2 with argparse's own message.
+file. Bad flags exit 2 with argparse's own message. Output into a pipe whose reader
+has gone (``rlnav-edu maps | head``) ends quietly with exit status 141, as for SIGPIPE.
 
 Algorithm hyper-parameters are flags declared once in :data:`AGENT_OPTIONS`; an
 unset flag keeps the algorithm's default and a flag that does not apply to the
@@ -502,7 +503,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit flush
+        return status
+    except BrokenPipeError:
+        # `rlnav-edu maps | head`: the reader has gone; stop quietly, as a program killed
+        # by SIGPIPE would (status 128 + 13). Point stdout at /dev/null so the exit-time
+        # flush of what is still buffered cannot raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except CommandError as error:
         print(f"rlnav-edu {args.command}: error: {error}", file=sys.stderr)
         return 2

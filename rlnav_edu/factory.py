@@ -53,7 +53,8 @@ def resolve_world(name: str) -> tuple[str, dict[str, Any]]:
     Raises
     ------
     ValueError
-        Neither a world name nor a registered id (the message lists the names).
+        Neither a world name nor a registered id (the message lists the names and
+        every registered ``rlnav_edu/`` id).
     """
     import rlnav_edu  # noqa: F401  (registers the rlnav_edu/ ids)
 
@@ -62,8 +63,10 @@ def resolve_world(name: str) -> tuple[str, dict[str, Any]]:
         return env_id, dict(kwargs)
     if name in gym.registry:
         return name, {}
-    raise ValueError(f"unknown world {name!r}; expected a world name ({', '.join(WORLDS)}) "
-                     "or a registered gymnasium id (e.g. CliffWalking-v1, rlnav_edu/CliffWalking-v0)")
+    ours = sorted(env_id for env_id in gym.registry if env_id.startswith("rlnav_edu/"))
+    raise ValueError(f"unknown world {name!r}; expected a world name ({', '.join(WORLDS)}), "
+                     f"one of the rlnav_edu worlds ({', '.join(ours)}) "
+                     "or another registered gymnasium id (e.g. CliffWalking-v1)")
 
 
 def make_world(name: str, **kwargs: Any) -> gym.Env:

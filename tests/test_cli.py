@@ -137,6 +137,26 @@ def test_python_dash_m_help():
         assert command in result.stdout
 
 
+def test_maps_into_a_closed_pipe_ends_quietly():
+    """``rlnav-edu maps | head``: the reader has gone before anything is written."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "rlnav_edu", "maps"], stdout=write_end,
+                              stderr=subprocess.PIPE, timeout=120)
+    finally:
+        os.close(write_end)
+    assert proc.stderr == b""
+    assert proc.returncode == 141  # what a program killed by SIGPIPE reports
+
+
+def test_maps_piped_into_head_prints_its_first_line_and_no_traceback():
+    proc = subprocess.run(f"'{sys.executable}' -m rlnav_edu maps | head -n 1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stderr == ""
+    assert proc.stdout.split() == ["name", "rows", "x", "cols", "cell", "[m]", "description"]
+
+
 # ================================================================ errors
 @pytest.fixture
 def saved_agent(tmp_path_factory):
@@ -178,6 +198,19 @@ def test_errors_exit_2_with_one_line_and_write_nothing(workdir, capsys, saved_ag
     assert message in lines[0] and lines[0].startswith(f"rlnav-edu {argv[0]}: error: ")
     assert "Traceback" not in captured.err
     assert files(workdir) == before
+
+
+def test_unknown_world_error_lists_every_registered_rlnav_edu_world(workdir, capsys):
+    import gymnasium as gym
+
+    assert main(["train", "--world", "atlantis", "--algo", "sarsa"]) == 2
+    error = capsys.readouterr().err
+    ours = [env_id for env_id in gym.registry if env_id.startswith("rlnav_edu/")]
+    assert len(ours) >= 10
+    missing = [env_id for env_id in ours if env_id not in error]
+    assert not missing, error
+    for name in ("cliff", "windy", "nav-quantized"):  # and the short world names
+        assert name in error
 
 
 @pytest.mark.parametrize("argv", [
