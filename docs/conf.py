@@ -49,7 +49,6 @@ exclude_patterns = [
     "_build",
     "**.ipynb_checkpoints",
     "notebooks/exercises/*/**",  # nbgrader's own folders (source/, release/...) are not pages
-    "README.md",
 ]
 templates_path: list[str] = []
 suppress_warnings: list[str] = []
