@@ -80,7 +80,8 @@ numpydoc_attributes_as_param_list = True
 # --- HTML -----------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = "rlnav_edu"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["rlnav.css"]
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
