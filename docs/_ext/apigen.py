@@ -159,7 +159,7 @@ def render_page(name: str, entry: dict[str, list[str]], children: list[str]) -> 
         lines += ["", ".. toctree::", "   :hidden:", ""]
         lines += [f"   {child}" for child in children]
         lines.append("")
-    sections = [("classes", "Classes"), ("functions", "Functions"), ("data", "Constants")]
+    sections = [("functions", "Functions"), ("classes", "Classes"), ("data", "Constants")]
     for kind, heading in sections:
         if entry[kind]:
             lines += [f".. rubric:: {heading}", "", ".. autosummary::", ""]
@@ -170,10 +170,10 @@ def render_page(name: str, entry: dict[str, list[str]], children: list[str]) -> 
                   ".. autosummary::", ""]
         lines += [f"   {relative(target)}" for target in entry["links"]]
         lines.append("")
+    for member in entry["functions"]:  # the pure functions first: the maths lives there
+        lines += [f".. autofunction:: {name}.{member}", ""]
     for member in entry["classes"]:
         lines += [f".. autoclass:: {name}.{member}", "   :members:", "   :show-inheritance:", ""]
-    for member in entry["functions"]:
-        lines += [f".. autofunction:: {name}.{member}", ""]
     for member in entry["data"]:
         value = getattr(module, member)
         lines += [f".. autodata:: {name}.{member}"]
