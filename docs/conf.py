@@ -49,6 +49,8 @@ exclude_patterns = [
     "_build",
     "**.ipynb_checkpoints",
     "notebooks/exercises/*/**",  # nbgrader's own folders (source/, release/...) are not pages
+    "notebooks/**.md",  # a README beside the notebooks is for the repository, not the site
+    "notebooks/**.rst",
 ]
 templates_path: list[str] = []
 suppress_warnings: list[str] = []
