@@ -10,7 +10,8 @@ warning fails the build, and so does a notebook cell that raises.
   ``notebooks/exercises/`` are shown as handed out, unexecuted.
   The test suite executes each lesson once and hands the executed copies to its build
   through ``RLNAV_EDU_EXECUTED_NOTEBOOKS`` (a folder of ``<stem>.ipynb``): a copy whose
-  code cells equal the source's is rendered as it is, instead of being run twice.
+  code cells equal the source's is rendered as it is, instead of being run twice
+  (``_ext/executed_lessons.py``).
 - API reference: ``_ext/apigen.py`` writes ``api/<module>.rst`` for every public module
   found by walking the package, so new modules appear with nothing to edit.
 - Nothing is fetched from the network: no intersphinx; MathJax is served from the
@@ -19,7 +20,6 @@ warning fails the build, and so does a notebook cell that raises.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import sys
@@ -43,6 +43,7 @@ extensions = [
     "sphinx-mathjax-offline",
     "numpydoc",
     "apigen",
+    "executed_lessons",
 ]
 
 exclude_patterns = [
@@ -52,8 +53,9 @@ exclude_patterns = [
     "notebooks/**.md",  # a README beside the notebooks is for the repository, not the site
     "notebooks/**.rst",
 ]
-templates_path: list[str] = []
-suppress_warnings: list[str] = []
+# Links between pages and to API objects that do not resolve are warnings (so errors
+# under -W). Not yet nitpicky: docstrings still name some undocumented attributes and
+# other modules' objects by short name (`sphinx-build -n` lists them).
 nitpicky = False
 
 # --- MyST and MyST-NB --------------------------------------------------------------
@@ -92,26 +94,6 @@ html_theme_options = {
 html_show_sourcelink = False
 
 
-# --- Reusing the suite's executed lessons ---------------------------------------------
-def _code_sources(notebook: dict) -> list[str]:
-    return ["".join(cell["source"]) for cell in notebook["cells"] if cell["cell_type"] == "code"]
-
-
-def _use_executed_copy(app, docname: str, source: list[str]) -> None:
-    """Render the suite's executed copy of a lesson instead of executing it again."""
-    folder = os.environ.get("RLNAV_EDU_EXECUTED_NOTEBOOKS")
-    if not folder or not docname.startswith("notebooks/") or docname.count("/") != 1:
-        return
-    copy = Path(folder) / (docname.split("/", 1)[1] + ".ipynb")
-    if not copy.exists():
-        return
-    executed = json.loads(copy.read_text())
-    if _code_sources(executed) != _code_sources(json.loads(source[0])):
-        raise RuntimeError(f"{copy} was executed from other code than {docname}.ipynb; re-execute it")
-    executed["metadata"].setdefault("mystnb", {})["execution_mode"] = "off"
-    source[0] = json.dumps(executed)
-
-
 # --- Gymnasium's docstring sections ----------------------------------------------------
 _GYMNASIUM_SECTION = re.compile(r"^(\s*)## (\S.*)$")
 
@@ -133,5 +115,4 @@ def _gymnasium_sections(app, what, name, obj, options, lines: list[str]) -> None
 
 
 def setup(app):
-    app.connect("source-read", _use_executed_copy)
     app.connect("autodoc-process-docstring", _gymnasium_sections, priority=400)

@@ -38,8 +38,6 @@ PAGES = sorted(path for path in DOCS.glob("*.md"))
 CHROMIUM = "/usr/bin/chromium"
 IMAGE_OUTPUTS = ("image/png", "image/svg+xml", "image/jpeg")
 
-pytestmark = pytest.mark.slow
-
 
 @dataclass
 class Site:
@@ -74,6 +72,7 @@ def _assert_images_exist(page: Path) -> list[str]:
     return sources
 
 
+@pytest.mark.slow
 def test_site_builds_without_warnings(site):
     problems = [line for line in site.log.splitlines()
                 if re.search(r"\b(WARNING|ERROR|CRITICAL)\b", line) and "[IPKernelApp]" not in line]
@@ -82,6 +81,7 @@ def test_site_builds_without_warnings(site):
     assert (site.html / "index.html").is_file()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", LESSONS, ids=lambda p: p.stem)
 def test_every_lesson_is_rendered_with_its_figures(site, executed_lesson, path):
     page = site.html / "notebooks" / f"{path.stem}.html"
@@ -93,12 +93,14 @@ def test_every_lesson_is_rendered_with_its_figures(site, executed_lesson, path):
     assert len(_assert_images_exist(page)) >= figures
 
 
+@pytest.mark.slow
 def test_exercises_are_pages_as_handed_out(site):
     for path in EXERCISES:
         page = site.html / "notebooks" / "exercises" / f"{path.stem}.html"
         assert page.is_file(), f"no page for exercises/{path.name}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", PAGES, ids=lambda p: p.stem)
 def test_every_docs_page_has_its_figures(site, path):
     page = site.html / f"{path.stem}.html"
@@ -125,6 +127,7 @@ def _documented_ids(site) -> set[str]:
     return ids
 
 
+@pytest.mark.slow
 def test_api_reference_covers_every_public_function_and_class(site):
     documented = _documented_ids(site)
     missing = []
@@ -150,12 +153,14 @@ def test_api_reference_covers_every_public_function_and_class(site):
     assert "rlnav_edu.agents.tabular.q_learning_update" in documented
 
 
+@pytest.mark.slow
 def test_api_reference_renders_the_docstring_equations(site):
     page = (site.html / "api" / "rlnav_edu.agents.tabular.html").read_text()
     # numpydoc + sphinx.ext.mathjax: the ``.. math::`` blocks reach the page as MathJax input
     assert page.count('class="math notranslate nohighlight"') >= 4
 
 
+@pytest.mark.slow
 def test_site_loads_nothing_from_the_network(site):
     for page in site.html.rglob("*.html"):
         text = page.read_text()
@@ -235,6 +240,7 @@ def _chromium(tmp_path, *args: str) -> str:
     return proc.stdout
 
 
+@pytest.mark.slow
 def test_browser_shows_a_lesson_with_decoded_figures_and_rendered_equations(server, tmp_path):
     lesson = next(path for path in LESSONS if "q_learning" in path.stem)
     dom = _chromium(tmp_path, "--virtual-time-budget=30000", "--dump-dom",
@@ -248,6 +254,7 @@ def test_browser_shows_a_lesson_with_decoded_figures_and_rendered_equations(serv
     assert result["math"] >= 1, "MathJax rendered no equation"
 
 
+@pytest.mark.slow
 def test_browser_search_lists_the_page_of_q_learning_update(server, tmp_path):
     dom = _chromium(tmp_path, "--virtual-time-budget=20000", "--dump-dom",
                     f"{server}/search.html?q=q_learning_update")
@@ -257,6 +264,7 @@ def test_browser_search_lists_the_page_of_q_learning_update(server, tmp_path):
     assert "api/rlnav_edu.agents.tabular.html#rlnav_edu.agents.tabular.q_learning_update" in links, links
 
 
+@pytest.mark.slow
 def test_browser_screenshot_of_the_front_page_is_not_blank(server, tmp_path):
     import matplotlib.image
 
@@ -266,3 +274,33 @@ def test_browser_screenshot_of_the_front_page_is_not_blank(server, tmp_path):
     assert pixels.shape[:2] == (1000, 1280)
     dark = (pixels.mean(axis=2) < 0.5).mean()  # text and headings on the theme's light page
     assert 0.005 < dark < 0.5, f"{dark:.1%} of the front page is dark: blank or unstyled"
+
+
+# --- the reuse of executed lessons (docs/_ext/executed_lessons.py) ---------------------
+def _notebook(*codes: str, outputs=()) -> dict:
+    cells = [{"cell_type": "markdown", "metadata": {}, "source": "# A lesson"}]
+    cells += [{"cell_type": "code", "metadata": {}, "source": code, "execution_count": None,
+               "outputs": list(outputs)} for code in codes]
+    return {"cells": cells, "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
+
+
+def test_an_executed_copy_replaces_its_lesson_only_while_the_code_is_the_same(tmp_path):
+    sys.path.insert(0, str(DOCS / "_ext"))
+    try:
+        executed_lessons = importlib.import_module("executed_lessons")
+    finally:
+        sys.path.remove(str(DOCS / "_ext"))
+    source = json.dumps(_notebook("x = 1\n", "print(x)"))
+    output = {"output_type": "stream", "name": "stdout", "text": "1\n"}
+    (tmp_path / "01_lesson.ipynb").write_text(json.dumps(_notebook("x = 1\n", "print(x)", outputs=[output])))
+    rendered = json.loads(executed_lessons.substitute("notebooks/01_lesson", source, tmp_path))
+    assert rendered["cells"][2]["outputs"] == [output]
+    assert rendered["metadata"]["mystnb"]["execution_mode"] == "off"
+    # no copy, no folder, or not a lesson: the source as it is (MyST-NB executes it)
+    assert executed_lessons.substitute("notebooks/02_other", source, tmp_path) == source
+    assert executed_lessons.substitute("notebooks/01_lesson", source, None) == source
+    assert executed_lessons.substitute("notebooks/exercises/01_lesson", source, tmp_path) == source
+    # the lesson's code changed since the copy was executed: its figures would be stale
+    changed = json.dumps(_notebook("x = 2\n", "print(x)"))
+    with pytest.raises(executed_lessons.StaleExecutedCopy, match="01_lesson"):
+        executed_lessons.substitute("notebooks/01_lesson", changed, tmp_path)
