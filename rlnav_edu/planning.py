@@ -430,6 +430,45 @@ def _blocked_cells(grid: OccupancyMap, inflate: float) -> np.ndarray:
     return blocked
 
 
+def _adjacency(grid: OccupancyMap, blocked: np.ndarray, inflate: float, connectivity: int):
+    """Per padded cell index, the tuples of free straight and (corner-free) diagonal neighbours.
+
+    Built with numpy once per (map, inflation, connectivity) and cached on the map, so the
+    Dijkstra loop of :func:`distance_field` tests nothing but its own bookkeeping.
+    """
+    key = f"planning_adjacency:{inflate!r}:{connectivity}"
+    cached = grid._cache.get(key)
+    if cached is not None:
+        return cached
+    n_rows, n_cols = grid.shape
+    width = n_cols + 2
+    padded = np.pad(blocked, 1, constant_values=True)
+    free = ~padded
+    index = np.arange(padded.size).reshape(padded.shape)
+    inner = (slice(1, n_rows + 1), slice(1, n_cols + 1))
+
+    def shifted(array, d_row, d_col):
+        return array[1 + d_row:n_rows + 1 + d_row, 1 + d_col:n_cols + 1 + d_col]
+
+    straight: list[tuple[int, ...]] = [()] * padded.size
+    diagonal: list[tuple[int, ...]] | None = [()] * padded.size if connectivity == 8 else None
+    columns = [(shifted(free, dr, dc), dr * width + dc) for dr, dc in _STRAIGHT]
+    diagonal_columns = [(shifted(free, dr, dc) & shifted(free, dr, 0) & shifted(free, 0, dc), dr * width + dc)
+                        for dr, dc in _DIAGONAL]
+    cells = index[inner][free[inner]].tolist()
+    ok_straight = [mask[free[inner]].tolist() for mask, _ in columns]
+    ok_diagonal = [mask[free[inner]].tolist() for mask, _ in diagonal_columns]
+    offsets = [offset for _, offset in columns]
+    diagonal_offsets = [offset for _, offset in diagonal_columns]
+    for k, cell in enumerate(cells):
+        straight[cell] = tuple(cell + offset for offset, ok in zip(offsets, ok_straight) if ok[k])
+        if diagonal is not None:
+            diagonal[cell] = tuple(cell + offset for offset, ok in zip(diagonal_offsets, ok_diagonal) if ok[k])
+    result = (straight, diagonal)
+    grid._cache[key] = result
+    return result
+
+
 def distance_field(map: OccupancyMap | str, goal_cell: Cell, connectivity: int = 8,
                    inflate: float = 0.0) -> np.ndarray:
     r"""Shortest path length [m] from every cell to ``goal_cell``: Dijkstra (1959) from the goal.
@@ -484,13 +523,7 @@ def distance_field(map: OccupancyMap | str, goal_cell: Cell, connectivity: int =
         raise ValueError(f"distance_field: goal_cell {goal} is {what}; expected a free cell")
     n_rows, n_cols = grid.shape
     width = n_cols + 2  # a border of blocked cells: no bounds checks in the loop
-    blocked = np.pad(blocked_array, 1, constant_values=True).ravel().tolist()
-    straight = [d_row * width + d_col for d_row, d_col in _STRAIGHT]
-    # Each diagonal with the two straight offsets beside it (corner-cutting rule).
-    diagonal = [(d_row * width + d_col, d_row * width, d_col) for d_row, d_col in _DIAGONAL]
-    moves = [(offset, 1, 0, 0, 0) for offset in straight]
-    if connectivity == 8:
-        moves += [(offset, 0, 1, side_row, side_col) for offset, side_row, side_col in diagonal]
+    straight_moves, diagonal_moves = _adjacency(grid, blocked_array, inflate, connectivity)
     root2 = math.sqrt(2.0)
     size = (n_rows + 2) * width
     # Dijkstra with integer move counts: key = n_straight + sqrt(2) n_diagonal (in cells),
@@ -508,19 +541,20 @@ def distance_field(map: OccupancyMap | str, goal_cell: Cell, connectivity: int =
         if done[cell]:
             continue
         done[cell] = 1
-        straight_here, diagonal_here = n_straight[cell], n_diagonal[cell]
-        for offset, add_straight, add_diagonal, side_row, side_col in moves:
-            neighbour = cell + offset
-            if blocked[neighbour] or done[neighbour]:
-                continue
-            if add_diagonal and (blocked[cell + side_row] or blocked[cell + side_col]):
-                continue  # no corner cutting
-            s_count, d_count = straight_here + add_straight, diagonal_here + add_diagonal
-            new_key = s_count + d_count * root2
-            if new_key < key[neighbour]:
+        s_count, d_count = n_straight[cell], n_diagonal[cell]
+        new_key = (s_count + 1) + d_count * root2
+        for neighbour in straight_moves[cell]:
+            if not done[neighbour] and new_key < key[neighbour]:
                 key[neighbour] = new_key
-                n_straight[neighbour], n_diagonal[neighbour] = s_count, d_count
+                n_straight[neighbour], n_diagonal[neighbour] = s_count + 1, d_count
                 push(frontier, (new_key, neighbour))
+        if diagonal_moves is not None:
+            new_key = s_count + (d_count + 1) * root2
+            for neighbour in diagonal_moves[cell]:
+                if not done[neighbour] and new_key < key[neighbour]:
+                    key[neighbour] = new_key
+                    n_straight[neighbour], n_diagonal[neighbour] = s_count, d_count + 1
+                    push(frontier, (new_key, neighbour))
     reached = np.frombuffer(bytes(done), dtype=np.uint8).astype(bool)
     resolution = grid.resolution
     field = np.where(reached, np.array(n_straight, dtype=float) * resolution

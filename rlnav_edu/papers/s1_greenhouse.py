@@ -104,7 +104,7 @@ LEAN_NET: dict = {"goal_hidden": (32, 64), "channels": (8, 16, 16), "strides": (
 #: rest are ours, chosen by single-seed probes, see docs/papers.md).
 AGENT: dict = {
     "double": True,
-    "lr": 5e-4,
+    "lr": 1e-3,
     "gamma": 0.99,
     "batch_size": 64,
     "buffer_size": 100_000,
@@ -156,8 +156,8 @@ class S1Config:
         Keyword arguments of :class:`DQN` beside the network and seed.
     """
 
-    steps: int = 60_000
-    paper_net_steps: int = 40_000
+    steps: int = 100_000
+    paper_net_steps: int = 60_000
     paper_net_train_freq: int = 4
     check_every: int = 5_000
     check_from: int = 20_000
@@ -196,16 +196,18 @@ class S1Config:
 
 FULL = S1Config()
 QUICK = S1Config(
-    steps=3_000,
-    paper_net_steps=400,
-    check_every=1_000,
-    check_from=1_000,
+    steps=1_500,
+    paper_net_steps=300,
+    check_every=750,
+    check_from=750,
     check_pairs=4,
-    eval_pairs=8,
+    eval_pairs=6,
     protocol_episodes=4,
+    trajectories=2,
     seeds=2,
     paper_net_seeds=1,
-    agent={**AGENT, "learning_starts": 500, "epsilon": (1.0, 0.05, 2_000)},
+    world={"max_steps": 60},
+    agent={**AGENT, "learning_starts": 300, "epsilon": (1.0, 0.05, 1_000)},
 )
 
 

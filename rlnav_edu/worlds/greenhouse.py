@@ -360,6 +360,8 @@ class Greenhouse(NavWorld):
     * ``min_path_distance`` [m]: shortest start-goal path of a random draw (default 3).
     * ``progress`` [1/m]: the shaping coefficient ``k`` (0 turns it off).
     * ``eval_pairs``: compute the held-out set eagerly (False: on first use).
+    * ``start`` ``(x, y, θ)``, ``goal`` ``(x, y)``: fixed instead of drawn (a fixed goal
+      keeps its distance field from one episode to the next).
     * NavWorld's ``dt``, ``radius``, ``lidar``, ``goal_tolerance``, ``max_steps``,
       ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`; only ``goal``,
       ``collision``, ``heading`` and ``step`` apply), ``render_mode``.
@@ -393,6 +395,8 @@ class Greenhouse(NavWorld):
         max_steps: int = 400,
         reward: NavReward | dict | None = None,
         render_mode: str | None = None,
+        start=None,
+        goal=None,
     ) -> None:
         radius = A4WD1.footprint_radius if radius is None else radius
         lidar = Lidar.s1(n_beams=N_BEAMS) if lidar is None else lidar
@@ -408,6 +412,8 @@ class Greenhouse(NavWorld):
             max_steps=max_steps,
             reward=reward,
             render_mode=render_mode,
+            start=start,
+            goal=goal,
         )
         self.look_ahead = positive("Greenhouse", look_ahead, "look_ahead", "m")
         self.goal_distance_cap = positive("Greenhouse", goal_distance_cap, "goal_distance_cap", "m")
@@ -455,6 +461,7 @@ class Greenhouse(NavWorld):
         self._free_cells = free_cells
         self._eval_pairs = None
         self._eval_cells: set[tuple[int, int]] = set()
+        self._goal_cell: tuple[int, int] | None = None
         if eval_pairs:
             self._load_eval_pairs()
         self._field = np.full(self.map.shape, math.inf)
@@ -487,6 +494,8 @@ class Greenhouse(NavWorld):
     def _prepare_goal(self, goal_xy) -> None:
         """The distance field to the goal's cell and every cell's local goal (once per episode)."""
         row, col = self.map.world_to_cell(goal_xy[0], goal_xy[1])
+        if (int(row), int(col)) == self._goal_cell:
+            return  # the same goal cell as the last episode: its tables still hold
         try:
             self._field = distance_field(self.map, (int(row), int(col)), 8, inflate=self.plan_radius)
         except ValueError:
@@ -495,6 +504,7 @@ class Greenhouse(NavWorld):
                 f"{self.radius} m) with its {self.margin} m margin cannot occupy; choose a goal "
                 "farther from the rows"
             ) from None
+        self._goal_cell = (int(row), int(col))
         self._targets, _ = local_goal_table(
             self._field, self.map.resolution, self.look_ahead, prefer=self._clearance
         )
@@ -625,9 +635,8 @@ class Greenhouse(NavWorld):
         obs[0] = 2.0 * min(distance, self.goal_distance_cap) / self.goal_distance_cap - 1.0
         obs[1] = 2.0 * min(local_distance, self.look_ahead) / self.look_ahead - 1.0
         obs[2] = self._bearing / math.pi
-        np.minimum(self.ranges, self.observe_range, out=obs[3:])
-        obs[3:] *= self._range_scale
-        obs[3:] += self._range_offset
+        scaled = np.minimum(self.ranges, self.observe_range) * self._range_scale + self._range_offset
+        np.clip(scaled, -1.0, 1.0, out=obs[3:], casting="same_kind")
         return obs
 
     def _extra_info(self) -> dict[str, Any]:

@@ -3,9 +3,10 @@
 Both go through ``gymnasium.make``. Random actions end a greenhouse episode in a
 few steps (its aisles leave 0.23 m each side), so its step benchmark drives the
 world the way a trained policy does: a scripted follower of the local goal (turn
-on the spot until the local goal lies within 0.15 π of the heading, then drive
-forward), which reaches most goals, resets included. The reset (one distance
-field and local-goal table per episode) is timed on its own. Measure with
+on the spot while the local goal is more than 0.3 π off, arc while it is more than
+0.05 π off, else drive forward), from random starts to a fixed goal (so a reset
+reuses the goal's distance field and the steps are what is timed). A reset with a
+new goal (one distance field and local-goal table) is timed on its own. Measure with
 ``python -m pytest tests/benchmarks/test_bench_greenhouse.py --benchmark-enable``;
 steps/s = ``N_STEPS / mean``.
 """
@@ -29,7 +30,12 @@ def follow_local_goal(env: gym.Env, n_steps: int) -> int:
     episodes = 0
     for _ in range(n_steps):
         bearing = obs[2]
-        action = 0 if abs(bearing) < 0.15 else (3 if bearing > 0 else 4)
+        if abs(bearing) < 0.05:
+            action = 0
+        elif abs(bearing) < 0.3:
+            action = 1 if bearing > 0 else 2
+        else:
+            action = 3 if bearing > 0 else 4
         obs, _, terminated, truncated, _ = step(action)
         if terminated or truncated:
             episodes += 1
@@ -46,7 +52,7 @@ def test_bench_nav_v0_random_actions(benchmark):
 
 @pytest.mark.benchmark(group="greenhouse-step")
 def test_bench_greenhouse_v0_local_goal_follower(benchmark):
-    env = gym.make("rlnav_edu/Greenhouse-v0")
+    env = gym.make("rlnav_edu/Greenhouse-v0", goal=(0.75, 3.0))
     assert env.unwrapped.lidar.n_beams == 104
     assert benchmark(follow_local_goal, env, N_STEPS) > 0
 
