@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CollisionReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree", "n_step_return"]
+__all__ = ["CollisionReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree", "n_step_return",
+           "sum_tree_find"]
 
 
 def n_step_return(rewards, gamma: float) -> float:
@@ -201,6 +202,47 @@ class CollisionReplay:
         return batch
 
 
+def sum_tree_find(tree, values) -> np.ndarray:
+    r"""Leaf indices whose cumulative priority range holds each value: the sum tree's sampling walk.
+
+    ``tree`` is a sum tree in heap layout (:class:`SumTree`'s ``tree``): node 1 is the
+    root, node ``k`` has children ``2k`` and ``2k + 1``, the ``L`` leaves (``L`` a power of
+    two) are nodes ``L .. 2L - 1`` and every inner node holds the sum of its children.
+    Leaf ``i`` owns the half-open range :math:`[\sum_{j<i} p_j, \sum_{j\le i} p_j)`. Each
+    value walks down from the root: left if it is below the left child's sum, else
+    right, minus that sum (Schaul et al. 2016, Appendix B.2.1). A value in
+    ``[0, total)`` therefore reaches leaf ``i`` with probability :math:`p_i / \text{total}`
+    when drawn uniformly, in :math:`O(\log L)` steps.
+
+    Parameters
+    ----------
+    tree : ndarray, shape (2L,)
+        Node sums; ``tree[0]`` is unused.
+    values : array_like, shape (B,)
+        Values in ``[0, tree[1])``.
+
+    Returns
+    -------
+    ndarray of int64, shape (B,)
+        Leaf indices in ``0 .. L - 1`` (never a leaf of priority 0).
+    """
+    tree = np.asarray(tree, dtype=np.float64)
+    n_leaves = tree.shape[0] // 2
+    if tree.ndim != 1 or n_leaves < 1 or n_leaves & (n_leaves - 1) or tree.shape[0] != 2 * n_leaves:
+        raise ValueError(f"sum_tree_find: tree must have shape (2L,) with L a power of two, got {tree.shape}")
+    values = np.array(values, dtype=np.float64)
+    nodes = np.ones(values.shape, dtype=np.int64)
+    for _ in range(n_leaves.bit_length() - 1):
+        left = 2 * nodes
+        left_sum = tree[left]
+        # Half-open ranges [cumsum_i, cumsum_(i+1)); never step into an empty subtree
+        # (a rounding error could otherwise reach a leaf of priority 0).
+        go_right = (values >= left_sum) & (tree[left + 1] > 0)
+        values -= np.where(go_right, left_sum, 0.0)
+        nodes = left + go_right
+    return nodes - n_leaves
+
+
 class SumTree:
     """A binary tree whose every node holds the sum of its children (leaves: priorities).
 
@@ -239,18 +281,8 @@ class SumTree:
             self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
 
     def find(self, values) -> np.ndarray:
-        """Leaf indices for values in ``[0, total)`` (vectorised descent from the root)."""
-        values = np.array(values, dtype=np.float64)
-        nodes = np.ones(values.shape, dtype=np.int64)
-        for _ in range(self.depth):
-            left = 2 * nodes
-            left_sum = self.tree[left]
-            # Half-open ranges [cumsum_i, cumsum_(i+1)); never step into an empty subtree
-            # (a rounding error could otherwise reach a leaf of priority 0).
-            go_right = (values >= left_sum) & (self.tree[left + 1] > 0)
-            values -= np.where(go_right, left_sum, 0.0)
-            nodes = left + go_right
-        return nodes - self.n_leaves
+        """Leaf indices for values in ``[0, total)``: the vectorised walk of :func:`sum_tree_find`."""
+        return sum_tree_find(self.tree, values)
 
 
 class PrioritizedReplay(ReplayBuffer):

@@ -316,6 +316,20 @@ class DQN(Agent):
             return int(self.rng.integers(self.n_actions))
         return argmax_random(self.online.predict(obs), self.rng)
 
+    def compute_targets(self, next_obs, rewards, terminated, gamma) -> np.ndarray:
+        r"""The regression targets :math:`y_i` of a minibatch, shape (B,).
+
+        :func:`double_dqn_target` (online net picks, target net evaluates) or, with
+        ``double=False``, :func:`dqn_target`; ``gamma`` is a float or the n-step
+        discounts :math:`\gamma^k`, shape (B,). Uses ``predict``, so the online net's
+        cached forward pass is left alone.
+        """
+        q_target_next = self.target.predict(next_obs)
+        if self.double:
+            q_online_next = self.online.predict(next_obs)
+            return double_dqn_target(q_online_next, q_target_next, rewards, terminated, gamma)
+        return dqn_target(q_target_next, rewards, terminated, gamma)
+
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         r"""One gradient step on a minibatch; returns ``{"loss", "q_mean"}``.
 
@@ -326,14 +340,8 @@ class DQN(Agent):
         :func:`double_dqn_target` (or :func:`dqn_target`), held constant.
         """
         obs, actions = batch["obs"], batch["actions"]
-        next_obs, rewards, terminated = batch["next_obs"], batch["rewards"], batch["terminated"]
-        gamma = batch.get("discount", self.gamma)
-        q_target_next = self.target.predict(next_obs)
-        if self.double:
-            q_online_next = self.online.predict(next_obs)
-            target = double_dqn_target(q_online_next, q_target_next, rewards, terminated, gamma)
-        else:
-            target = dqn_target(q_target_next, rewards, terminated, gamma)
+        target = self.compute_targets(batch["next_obs"], batch["rewards"], batch["terminated"],
+                                      batch.get("discount", self.gamma))
         q = self.online.forward(obs)
         rows = self._rows if len(actions) == self.batch_size else np.arange(len(actions))
         q_taken = q[rows, actions]

@@ -18,6 +18,10 @@ cos of the heading error, see :class:`~rlnav_edu.worlds.nav.NavWorld`):
 :class:`QuantizedNavObservation` bins these into one ``Discrete`` state for tabular
 agents; :class:`SectorNavObservation` keeps them continuous in a small ``Box`` for tile
 coding (:class:`rlnav_edu.features.TileCoder`).
+
+:class:`OneHotObservation` turns any ``Discrete`` observation (a grid cell) into a one-hot
+``Box`` vector, so a DQN can learn on a grid world whose exact model gives the ground truth
+(lesson 06, the find-the-bug exercises).
 """
 
 from __future__ import annotations
@@ -29,8 +33,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["NavObservationReducer", "QuantizedNavObservation", "SectorNavObservation", "quantized_nav",
-           "sector_nav"]
+__all__ = ["NavObservationReducer", "OneHotObservation", "QuantizedNavObservation", "SectorNavObservation",
+           "quantized_nav", "sector_nav"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -259,6 +263,35 @@ class SectorNavObservation(gym.ObservationWrapper):
         out[self.n_sectors + 1] = math.sin(bearing)
         out[self.n_sectors + 2] = math.cos(bearing)
         return np.clip(out, -1.0, 1.0, out=out)
+
+
+class OneHotObservation(gym.ObservationWrapper):
+    r"""A ``Discrete(n)`` observation :math:`s` as the one-hot vector :math:`e_s \in \{0, 1\}^n`.
+
+    ## Observation Space
+
+    ``Box(0, 1, (n,), float32)``: all zeros but a 1 at index ``s``. The wrapped env's
+    model (``env.unwrapped.P``) still speaks of the integer states.
+
+    ## Arguments
+
+    ``env``
+        An environment with a ``Discrete`` observation space (a
+        :class:`~rlnav_edu.worlds.grid.GridWorld`, for example).
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        if not isinstance(env.observation_space, spaces.Discrete):
+            raise TypeError(f"OneHotObservation needs a Discrete observation space, got "
+                            f"{env.observation_space}")
+        super().__init__(env)
+        self.n = int(env.observation_space.n)
+        self._start = int(env.observation_space.start)
+        self._eye = np.eye(self.n, dtype=np.float32)
+        self.observation_space = spaces.Box(0.0, 1.0, (self.n,), np.float32)
+
+    def observation(self, observation) -> np.ndarray:
+        return self._eye[int(observation) - self._start].copy()
 
 
 def quantized_nav(*, n_sectors: int = 4, range_edges: Sequence[float] = (0.3, 0.6), n_bearing_bins: int = 8,
