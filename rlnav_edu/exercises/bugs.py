@@ -30,10 +30,11 @@ from __future__ import annotations
 import functools
 import inspect
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.agents.policies import epsilon_greedy
@@ -51,12 +52,14 @@ __all__ = [
     "BuggySarsa",
     "Diagnosis",
     "FixReport",
+    "buggy_diagnosis",
     "check_double_dqn_fix",
     "check_dqn_fix",
     "check_sarsa_fix",
     "cliff_env",
     "dqn_diagnosis",
     "ledge_env",
+    "ledge_truth",
     "sarsa_diagnosis",
     "sarsa_fixed_point",
     "solution_source",
@@ -196,6 +199,10 @@ class Diagnosis:
         :math:`V^*(s_0) - V^{\pi}(s_0)` of the greedy policy, exact (DQN runs; NaN for tabular).
     per_seed : tuple of dict
         The same numbers for each seed.
+    values : ndarray, shape (n_seeds, n_states)
+        :math:`\max_a Q(s, a)` of each seed's agent after training.
+    curves : pandas.DataFrame
+        The training frames of :func:`rlnav_edu.experiments.train`, all seeds (``seed`` column).
     """
 
     algo: str
@@ -207,6 +214,8 @@ class Diagnosis:
     max_value: float
     regret: float
     per_seed: tuple
+    values: np.ndarray = field(repr=False, default=None)
+    curves: pd.DataFrame = field(repr=False, default=None)
 
 
 def _run_safely(name: str, function: Callable, *args):
@@ -247,24 +256,34 @@ def sarsa_diagnosis(agent_class: type) -> Diagnosis:
     :func:`sarsa_fixed_point`. Raises whatever the agent raises."""
     env, Q_sarsa, Q_star, live = _cliff_truth()
     V_truth, V_star = Q_sarsa.max(axis=1), Q_star.max(axis=1)
-    rows = []
+    rows, values_per_seed, frames = [], [], []
     for seed in CLIFF["seeds"]:
         agent = agent_class(env.observation_space.n, env.action_space.n, alpha=CLIFF["alpha"],
                             gamma=CLIFF["gamma"], epsilon=CLIFF["epsilon"], seed=seed)
         frame = train(agent, env, episodes=CLIFF["episodes"], seed=seed)
         values = np.asarray(agent.Q, dtype=float).max(axis=1)
+        values_per_seed.append(values)
+        frames.append(frame)
         rows.append({"online_return": float(frame["return"].mean()),
                      "path_length": float(_greedy_path_length(agent.Q, env)),
                      "value_error": float(np.mean(np.abs(values - V_truth)[live])),
                      "value_bias": float(np.mean((values - V_truth)[live])),
                      "q_star_error": float(np.mean(np.abs(values - V_star)[live])),
                      "max_value": float(values[live].max()), "regret": float("nan")})
-    return _summarise(agent_class.__name__, rows)
+    return _summarise(agent_class.__name__, rows, values_per_seed, frames)
 
 
-def _summarise(algo: str, rows: list[dict]) -> Diagnosis:
+def _summarise(algo: str, rows: list[dict], values: list, frames: list) -> Diagnosis:
     means = {key: float(np.mean([row[key] for row in rows])) for key in rows[0]}
-    return Diagnosis(algo=algo, per_seed=tuple(rows), **means)
+    curves = pd.concat(frames, ignore_index=True)
+    curves.insert(0, "algo", algo)
+    return Diagnosis(algo=algo, per_seed=tuple(rows), values=np.array(values), curves=curves, **means)
+
+
+def ledge_truth() -> tuple[np.ndarray, np.ndarray]:
+    """:math:`V^*` of the ledge (γ = 0.95, value iteration) and the mask of its live states."""
+    V_star, live = _ledge_truth()
+    return V_star.copy(), live.copy()
 
 
 @functools.lru_cache(maxsize=4)
@@ -284,12 +303,14 @@ def dqn_diagnosis(agent_class: type, **options) -> Diagnosis:
     env = ledge_env()
     P, start = env.unwrapped.P, env.unwrapped.start_state
     one_hot = np.eye(env.observation_space.shape[0], dtype=np.float32)
-    rows = []
+    rows, values_per_seed, frames = [], [], []
     for seed in LEDGE["seeds"]:
         agent = agent_class(one_hot.shape[0], env.action_space.n, seed=seed, **{**DQN_SETTINGS, **options})
         frame = train(agent, env, steps=LEDGE["steps"], seed=seed)
         q = np.asarray(agent.q_values(one_hot), dtype=float)
         values = q.max(axis=1)
+        values_per_seed.append(values)
+        frames.append(frame)
         v_policy = policy_evaluation(P, greedy_policy(q), LEDGE["gamma"])
         rows.append({"online_return": float(frame["return"].mean()), "path_length": float("nan"),
                      "value_error": float(np.mean(np.abs(values - V_star)[live])),
@@ -297,14 +318,20 @@ def dqn_diagnosis(agent_class: type, **options) -> Diagnosis:
                      "q_star_error": float(np.mean(np.abs(values - V_star)[live])),
                      "max_value": float(values[live].max()),
                      "regret": max(0.0, float(V_star[start] - v_policy[start]))})
-    return _summarise(agent_class.__name__, rows)
+    return _summarise(agent_class.__name__, rows, values_per_seed, frames)
 
 
 @functools.lru_cache(maxsize=8)
-def _buggy(kind: str) -> Diagnosis:
+def buggy_diagnosis(kind: str) -> Diagnosis:
+    """The diagnosis of a buggy agent: ``"sarsa"`` (:class:`BuggySarsa`), ``"dqn"``
+    (:class:`BuggyDQN`) or ``"double_dqn"`` (:class:`BuggyDoubleDQN`); computed once per process."""
     if kind == "sarsa":
         return sarsa_diagnosis(BuggySarsa)
-    return dqn_diagnosis(BuggyDQN if kind == "dqn" else BuggyDoubleDQN)
+    if kind == "dqn":
+        return dqn_diagnosis(BuggyDQN)
+    if kind == "double_dqn":
+        return dqn_diagnosis(BuggyDoubleDQN)
+    raise ValueError(f"buggy_diagnosis: unknown bug {kind!r}; expected 'sarsa', 'dqn' or 'double_dqn'")
 
 
 # ====================================================================== the checks
@@ -338,7 +365,7 @@ BUGS: dict[str, str] = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class FixReport(CheckReport):
     """A fix passed: the fixed agent learned what the ground truth says, on every seed."""
 
@@ -367,8 +394,9 @@ def check_sarsa_fix(agent_class) -> CheckReport:
     """
     name = "check_sarsa_fix"
     _check_class(name, agent_class, Sarsa)
-    got = _run_safely(name, sarsa_diagnosis, agent_class)
-    buggy = _buggy("sarsa")
+    got = buggy_diagnosis("sarsa") if agent_class is BuggySarsa else _run_safely(name, sarsa_diagnosis,
+                                                                                  agent_class)
+    buggy = buggy_diagnosis("sarsa")
     edge = [row["path_length"] for row in got.per_seed if row["path_length"] <= 13]
     closer = all(row["value_error"] < row["q_star_error"] for row in got.per_seed)
     if not edge and closer:
@@ -399,8 +427,9 @@ def check_sarsa_fix(agent_class) -> CheckReport:
 
 def _check_dqn(name: str, kind: str, agent_class, base: type) -> CheckReport:
     _check_class(name, agent_class, base)
-    got = _run_safely(name, dqn_diagnosis, agent_class)
-    buggy = _buggy(kind)
+    buggy_class = BuggyDQN if kind == "dqn" else BuggyDoubleDQN
+    got = buggy_diagnosis(kind) if agent_class is buggy_class else _run_safely(name, dqn_diagnosis, agent_class)
+    buggy = buggy_diagnosis(kind)
     good = [row["value_error"] < 1.0 and row["regret"] < 0.5 for row in got.per_seed]
     if all(good):
         V_star, live = _ledge_truth()

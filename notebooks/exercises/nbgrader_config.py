@@ -1,0 +1,21 @@
+"""nbgrader configuration of the rlnav_edu exercises (docs/exercises.md).
+
+This folder is an nbgrader course directory: the instructor's notebooks, with their
+solutions between ``### BEGIN SOLUTION`` / ``### END SOLUTION`` and autograded check
+cells, are in ``source/<assignment>/<assignment>.ipynb``. From this folder::
+
+    nbgrader generate_assignment 03_q_learning_and_sarsa    # -> release/03_q_learning_and_sarsa/
+    nbgrader autograde 03_q_learning_and_sarsa              # scores submitted/<student>/03_.../
+    nbgrader generate_feedback 03_q_learning_and_sarsa      # -> feedback/<student>/03_.../*.html
+
+The student notebooks committed beside this file are exactly what ``generate_assignment``
+writes (a test checks it).
+"""
+
+c = get_config()  # noqa: F821 (nbgrader defines it when it loads this file)
+
+c.CourseDirectory.course_id = "rlnav_edu"
+c.CourseDirectory.source_directory = "source"
+c.CourseDirectory.release_directory = "release"
+# Training cells (the find-the-bug checks train small DQNs) take seconds, more on a busy machine.
+c.Execute.timeout = 600
