@@ -38,7 +38,8 @@ def _fixed(name):
     namespace = {"BuggySarsa": BuggySarsa, "BuggyDQN": BuggyDQN, "BuggyDoubleDQN": BuggyDoubleDQN}
     exec("import numpy as np\nfrom rlnav_edu.agents.policies import epsilon_greedy\n"
          "from rlnav_edu.agents.tabular import sarsa_update\n" + solution_source(name), namespace)
-    return namespace[{"sarsa_fix": "FixedSarsa", "dqn_fix": "FixedDQN", "double_dqn_fix": "FixedDoubleDQN"}[name]]
+    names = {"sarsa_fix": "FixedSarsa", "dqn_fix": "FixedDQN", "double_dqn_fix": "FixedDoubleDQN"}
+    return namespace[names[name]]
 
 
 # ------------------------------------------------------------ ground truth
@@ -81,7 +82,8 @@ def test_sarsa_bug_fails_with_the_explanation_and_the_fix_passes():
     assert "13-step edge path on 3 of 3 seeds" in message and "closer to q*" in message
     assert BUGS["sarsa"] in message
     report = check_sarsa_fix(_fixed("sarsa_fix"))
-    assert isinstance(report, FixReport) and str(report).startswith("✓ check_sarsa_fix: the fix works on all 3")
+    assert isinstance(report, FixReport)
+    assert str(report).startswith("✓ check_sarsa_fix: the fix works on all 3")
     assert "greedy path 17 steps (buggy: 13)" in str(report) and BUGS["sarsa"] in str(report)
     assert check_sarsa_fix(Sarsa).passed == 3  # the library's SARSA is a fix too
 
@@ -109,8 +111,8 @@ def test_sarsa_check_rejects_what_is_not_a_fixed_sarsa():
 
 @pytest.mark.slow
 def test_dqn_bugs_fail_with_the_explanation_and_the_fixes_pass():
-    for check, buggy, kind, symptom in ((check_dqn_fix, BuggyDQN, "dqn", "value_bias"),
-                                        (check_double_dqn_fix, BuggyDoubleDQN, "double_dqn", "regret")):
+    for check, buggy, kind in ((check_dqn_fix, BuggyDQN, "dqn"),
+                               (check_double_dqn_fix, BuggyDoubleDQN, "double_dqn")):
         with pytest.raises(ExerciseFailure) as info:
             check(buggy)
         message = str(info.value)
@@ -159,7 +161,8 @@ def test_blank_notebook_fails_and_solved_notebook_passes(tmp_path, monkeypatch):
         execute_notebook(notebook, tmp_path)
     assert "check_sarsa_fix is not implemented yet" in str(info.value)
     cells = exercise_cells(notebook)
-    solved = execute_notebook(with_solutions(notebook, {name: solution_source(name) for name in cells}), tmp_path)
+    solutions = {name: solution_source(name) for name in cells}
+    solved = execute_notebook(with_solutions(notebook, solutions), tmp_path)
     outputs = text_outputs(solved)
     for check in ("check_sarsa_fix", "check_dqn_fix", "check_double_dqn_fix"):
         assert f"✓ {check}: the fix works" in outputs

@@ -30,7 +30,8 @@ def _solution(name):
 
 
 def test_references_and_solutions_pass():
-    for check, reference in ((check_sum_tree_find, sum_tree_find), (check_dueling_backward, dueling_backward)):
+    pairs = ((check_sum_tree_find, sum_tree_find), (check_dueling_backward, dueling_backward))
+    for check, reference in pairs:
         report = check(reference)
         assert isinstance(report, CheckReport) and str(report).startswith("✓")
     assert check_sum_tree_find(_solution("sum_tree_find")).passed == 45
@@ -152,7 +153,8 @@ def test_blank_notebook_fails_and_solved_notebook_passes(tmp_path, monkeypatch):
         execute_notebook(notebook, tmp_path)
     assert "sum_tree_find is not implemented yet" in str(info.value)
     cells = exercise_cells(notebook)
-    solved = execute_notebook(with_solutions(notebook, {name: solution_source(name) for name in cells}), tmp_path)
+    solutions = {name: solution_source(name) for name in cells}
+    solved = execute_notebook(with_solutions(notebook, solutions), tmp_path)
     outputs = text_outputs(solved)
     assert "✓ sum_tree_find" in outputs and "✓ dueling_backward" in outputs
     assert outputs.count(" ok") == 2 and "WRONG" not in outputs

@@ -428,7 +428,10 @@ def check_sarsa_fix(agent_class) -> CheckReport:
 def _check_dqn(name: str, kind: str, agent_class, base: type) -> CheckReport:
     _check_class(name, agent_class, base)
     buggy_class = BuggyDQN if kind == "dqn" else BuggyDoubleDQN
-    got = buggy_diagnosis(kind) if agent_class is buggy_class else _run_safely(name, dqn_diagnosis, agent_class)
+    if agent_class is buggy_class:
+        got = buggy_diagnosis(kind)
+    else:
+        got = _run_safely(name, dqn_diagnosis, agent_class)
     buggy = buggy_diagnosis(kind)
     good = [row["value_error"] < 1.0 and row["regret"] < 0.5 for row in got.per_seed]
     if all(good):
