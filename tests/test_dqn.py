@@ -363,3 +363,30 @@ def test_episodes_run_with_one_blas_thread_and_restore_it():
     untouched = DQN(4, 2, hidden=(8,), seed=0, blas_threads=None)
     untouched.start(np.zeros(4, np.float32))
     assert library.get_num_threads() == before
+
+
+def test_compute_targets_is_the_double_or_plain_target_and_can_be_overridden():
+    from rlnav_edu.agents.dqn import DQN, double_dqn_target, dqn_target
+
+    rng = np.random.default_rng(0)
+    next_obs = rng.normal(size=(5, 3)).astype(np.float32)
+    rewards = rng.normal(size=5).astype(np.float32)
+    terminated = np.array([False, True, False, False, True])
+    for double in (True, False):
+        agent = DQN(3, 2, hidden=(8,), double=double, seed=1)
+        agent.target.flat_params[...] += 0.1  # make the two nets differ
+        q_online, q_target = agent.online.predict(next_obs), agent.target.predict(next_obs)
+        expected = (double_dqn_target(q_online, q_target, rewards, terminated, 0.99) if double
+                    else dqn_target(q_target, rewards, terminated, 0.99))
+        assert np.array_equal(agent.compute_targets(next_obs, rewards, terminated, 0.99), expected)
+
+    class ZeroTargets(DQN):
+        def compute_targets(self, next_obs, rewards, terminated, gamma):
+            return np.zeros_like(rewards)
+
+    agent = ZeroTargets(3, 2, hidden=(8,), seed=1, loss="mse")
+    batch = {"obs": next_obs, "actions": np.array([0, 1, 0, 1, 0]), "rewards": rewards,
+             "next_obs": next_obs, "terminated": terminated}
+    q_before = agent.online.predict(next_obs)[np.arange(5), batch["actions"]]
+    agent.update(batch)
+    assert np.allclose(agent.td_error, q_before, atol=1e-6)  # regressed towards the overridden 0

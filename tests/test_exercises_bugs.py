@@ -154,6 +154,14 @@ def test_notebook_has_one_cell_per_bug():
 
 @pytest.mark.slow
 def test_blank_notebook_fails_and_solved_notebook_passes(tmp_path, monkeypatch):
+    # Where nbgrader is installed, tests/test_nbgrader.py runs this notebook blank and solved
+    # (its source notebook's solutions are these same SOLUTIONS) through the autograder.
+    try:
+        import nbgrader  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        pytest.skip("covered by tests/test_nbgrader.py (the autograder runs it blank and solved)")
     nbclient = pytest.importorskip("nbclient")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     notebook = nbformat.read(NOTEBOOK, as_version=4)

@@ -165,3 +165,26 @@ def test_any_observation_in_the_box_maps_into_the_spaces(quantized):
         assert quantized.observation_space.contains(state)
         assert quantized.decode(state) == (sector_bins, bearing_bin, distance_bin)
         assert sectors.observation_space.contains(sectors.observation(obs))
+
+
+# ------------------------------------------------------------------ OneHotObservation
+def test_one_hot_observation_on_the_ledge():
+    import gymnasium as gym
+
+    import rlnav_edu  # noqa: F401  (registers rlnav_edu/Grid-v0)
+    from rlnav_edu.worlds.wrappers import OneHotObservation
+
+    env = OneHotObservation(gym.make("rlnav_edu/Grid-v0", map="ledge", slip=0.1))
+    assert env.observation_space.shape == (15,) and env.observation_space.dtype == np.float32
+    obs, _ = env.reset(seed=3)
+    assert obs.tolist() == [0.0] * 10 + [1.0] + [0.0] * 4  # the start cell, row 2 col 0
+    obs, reward, terminated, _, _ = env.step(1)  # right: into the drop, unless the robot slips
+    assert obs.sum() == 1.0 and obs.argmax() == env.unwrapped.s
+    assert terminated == (obs.argmax() in (11, 12, 13)) and (reward == -100.0) == terminated
+    assert env.observation_space.contains(obs)
+    obs[:] = 0.0  # the wrapper hands out copies, not rows of its table
+    assert env.observation(4).sum() == 1.0
+    restored = pickle.loads(pickle.dumps(env))
+    assert restored.reset(seed=3)[0].argmax() == 10
+    with pytest.raises(TypeError, match="needs a Discrete observation space"):
+        OneHotObservation(gym.make("CartPole-v1"))
