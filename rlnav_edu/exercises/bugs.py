@@ -177,7 +177,7 @@ class BuggyDoubleDQN(DQN):
 class Diagnosis:
     r"""What an agent class learned, measured against the ground truth (means over the seeds).
 
-    Attributes
+    Parameters
     ----------
     algo : str
         The class's name.
@@ -214,8 +214,8 @@ class Diagnosis:
     max_value: float
     regret: float
     per_seed: tuple
-    values: np.ndarray = field(repr=False, default=None)
-    curves: pd.DataFrame = field(repr=False, default=None)
+    values: np.ndarray = field(repr=False)
+    curves: pd.DataFrame = field(repr=False)
 
 
 def _run_safely(name: str, function: Callable, *args):
