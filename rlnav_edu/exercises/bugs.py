@@ -8,16 +8,16 @@ class to its checker::
     from rlnav_edu.exercises.bugs import BuggySarsa, check_sarsa_fix
     check_sarsa_fix(FixedSarsa)        # ✓ ... or ExerciseFailure saying what is still wrong
 
-=====================  =========================================  ==============================
-agent                  world                                      ground truth
-=====================  =========================================  ==============================
-:class:`BuggySarsa`    the cliff (Sutton & Barto Example 6.6),    SARSA's fixed point for
-                       ε = 0.1, α = 0.5, 500 episodes             ε = 0.1 (ε-greedy value
-                                                                  iteration on the model)
-:class:`BuggyDQN`      the slippery ledge of lesson 06            :math:`V^*` by value iteration;
-                       (``map="ledge"``, slip 0.1), 3,000 steps   the greedy policy's exact value
-:class:`BuggyDoubleDQN` the same ledge                            the same
-=====================  =========================================  ==============================
+=======================  =========================================  ==============================
+agent                    world                                      ground truth
+=======================  =========================================  ==============================
+:class:`BuggySarsa`      the cliff (Sutton & Barto Example 6.6),    SARSA's fixed point for
+                         ε = 0.1, α = 0.5, 500 episodes             ε = 0.1 (ε-greedy value
+                                                                    iteration on the model)
+:class:`BuggyDQN`        the slippery ledge of lesson 06            :math:`V^*` by value iteration;
+                         (``map="ledge"``, slip 0.1), 3,000 steps   the greedy policy's exact value
+:class:`BuggyDoubleDQN`  the same ledge                             the same
+=======================  =========================================  ==============================
 
 The checkers train the student's class with the same seeds as the buggy one, compare both
 with the ground truth, and on failure say which symptom is still there and what the bug
