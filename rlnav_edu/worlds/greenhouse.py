@@ -449,6 +449,8 @@ class Greenhouse(NavWorld):
         self.observation_space = spaces.Box(-1.0, 1.0, (n_beams + 3,), dtype=np.float32)
         self._snap = snap_table(self.map, self.plan_radius)
         self._snap_list = self._snap.tolist()
+        x0, y0 = self.map.origin
+        self._grid = (float(x0), float(y0), float(self.map.resolution), *self.map.shape)
         self._clearance = clearance_table(self.map)
         from rlnav_edu.planning import _blocked_cells
 
@@ -615,28 +617,30 @@ class Greenhouse(NavWorld):
         (``error``, NavWorld's bearing of the final goal, is not used).
         """
         x, y, theta = self.pose.tolist()
-        x0, y0 = self.map.origin
-        resolution = self.map.resolution
-        row = self.map.n_rows - 1 - math.floor((y - y0) / resolution)
+        x0, y0, resolution, n_rows, n_cols = self._grid
+        row = n_rows - 1 - math.floor((y - y0) / resolution)
         col = math.floor((x - x0) / resolution)
-        n_rows, n_cols = self.map.shape
         cell = self._snap_list[row * n_cols + col] if 0 <= row < n_rows and 0 <= col < n_cols else -1
         lx = self._local_x[cell] if cell >= 0 else math.nan
         if lx == lx:  # not NaN: the cell reaches the goal
-            self.local_goal = np.array([lx, self._local_y[cell]])
+            ly = self._local_y[cell]
+            self.local_goal = np.array([lx, ly])
             self.path_distance = self._field_list[cell]
         else:  # off the field (not for poses the disk can occupy): aim at the goal itself
             self.local_goal = self.goal_xy.copy()
-        lx, ly = self.local_goal.tolist()
+            lx, ly = self.local_goal.tolist()
         self._bearing = wrap_angle_float(math.atan2(ly - y, lx - x) - theta)
         local_distance = math.hypot(lx - x, ly - y)
-        n = self.ranges.shape[0]
-        obs = np.empty(n + 3, dtype=np.float32)
+        obs = np.empty(self.ranges.shape[0] + 3, dtype=np.float32)
         obs[0] = 2.0 * min(distance, self.goal_distance_cap) / self.goal_distance_cap - 1.0
         obs[1] = 2.0 * min(local_distance, self.look_ahead) / self.look_ahead - 1.0
         obs[2] = self._bearing / math.pi
-        scaled = np.minimum(self.ranges, self.observe_range) * self._range_scale + self._range_offset
-        np.clip(scaled, -1.0, 1.0, out=obs[3:], casting="same_kind")
+        scaled = np.minimum(self.ranges, self.observe_range)
+        scaled *= self._range_scale
+        scaled += self._range_offset
+        np.minimum(scaled, 1.0, out=scaled)  # = np.clip(scaled, -1, 1), which costs more
+        np.maximum(scaled, -1.0, out=scaled)
+        obs[3:] = scaled
         return obs
 
     def _extra_info(self) -> dict[str, Any]:
