@@ -43,6 +43,7 @@ __all__ = [
     "compare",
     "evaluate",
     "greedy_rollout",
+    "learning_episode",
     "summarize",
     "time_limit",
     "train",
@@ -52,6 +53,26 @@ __all__ = [
 EVAL_MAX_STEPS = 1000
 
 COLUMNS = ["episode", "return", "length", "success", "collision", "seed"]
+
+
+def learning_episode(agent, env) -> tuple[float, dict]:
+    """One learning episode under the agent protocol, from ``env.reset()`` (no seed):
+    ``start``, then ``step`` until the episode ends, then ``end`` (terminated: no bootstrap;
+    truncated: bootstrap). Returns the episode's return and its last ``info``.
+
+    The loop :func:`train` runs, without the bookkeeping; the seed systems' experiments
+    (``rlnav_edu.papers``) call it between their greedy checks.
+    """
+    obs, info = env.reset()
+    action = agent.start(obs)
+    episode_return = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(action)
+        episode_return += reward
+        if terminated or truncated:
+            agent.end(reward, obs, terminated)
+            return episode_return, info
+        action = agent.step(reward, obs)
 
 
 def _progress(total: int | None, description: str, enabled: bool | None):

@@ -463,7 +463,8 @@ def _adjacency(grid: OccupancyMap, blocked: np.ndarray, inflate: float, connecti
     for k, cell in enumerate(cells):
         straight[cell] = tuple(cell + offset for offset, ok in zip(offsets, ok_straight) if ok[k])
         if diagonal is not None:
-            diagonal[cell] = tuple(cell + offset for offset, ok in zip(diagonal_offsets, ok_diagonal) if ok[k])
+            diagonal[cell] = tuple(cell + offset for offset, ok in zip(diagonal_offsets, ok_diagonal)
+                                   if ok[k])
     result = (straight, diagonal)
     grid._cache[key] = result
     return result

@@ -102,7 +102,8 @@ def test_goal_vector_stays_in_bounds_and_beams_follow(env):
         assert obs[1] == pytest.approx(
             2 * min(math.hypot(lx - x, ly - y), env.look_ahead) / env.look_ahead - 1, abs=1e-6
         )
-        np.testing.assert_allclose(obs[3:], 2 * (np.minimum(env.ranges, 3.0) - 0.02) / (3.0 - 0.02) - 1, atol=1e-6)
+        expected = 2 * (np.minimum(env.ranges, 3.0) - 0.02) / (3.0 - 0.02) - 1
+        np.testing.assert_allclose(obs[3:], expected, atol=1e-6)
         obs, _, terminated, truncated, info = env.step(int(rng.integers(5)))
         if terminated or truncated:
             obs, info = env.reset()

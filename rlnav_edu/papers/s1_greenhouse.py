@@ -38,7 +38,6 @@ from __future__ import annotations
 import concurrent.futures
 import itertools
 import math
-import sys
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -48,8 +47,9 @@ import numpy as np
 import pandas as pd
 
 from rlnav_edu.agents.dqn import DQN
+from rlnav_edu.experiments import learning_episode
 from rlnav_edu.nn.network import TwoStreamNet
-from rlnav_edu.papers.report import Report, load_summary, summary_row
+from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, summary_row
 from rlnav_edu.planning import distance_field
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.greenhouse import Greenhouse, held_out_pairs
@@ -331,16 +331,7 @@ def run_one(setting: str, seed: int, config: S1Config = FULL) -> dict[str, Any]:
     episode = 0
     while agent.steps < budget:
         tick = time.perf_counter()
-        obs, info = env.reset()
-        action = agent.start(obs)
-        episode_return = 0.0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(action)
-            episode_return += reward
-            if terminated or truncated:
-                agent.end(reward, obs, terminated)
-                break
-            action = agent.step(reward, obs)
+        episode_return, info = learning_episode(agent, env)
         train_s += time.perf_counter() - tick
         episode += 1
         curve.append(
@@ -701,27 +692,8 @@ def make_figures(summary: pd.DataFrame, results: pd.DataFrame, checks: dict, con
 
 
 # ==================================================================== the experiment
-def _seeds(seeds, config: S1Config) -> list[int]:
-    if seeds is None:
-        return list(range(config.seeds))
-    if isinstance(seeds, int | np.integer) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise ValueError(f"s1: seeds must be a positive count or a list of seeds, got {seeds}")
-        return list(range(int(seeds)))
-    seed_list = [int(s) for s in seeds]
-    if not seed_list or len(set(seed_list)) != len(seed_list):
-        raise ValueError(f"s1: seeds must be a non-empty list of distinct integers, got {seeds!r}")
-    return seed_list
-
-
-def _bar(total: int, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc="s1 runs", file=sys.stderr)
+def _seed_list(seeds, config) -> list[int]:
+    return resolve_seeds(seeds, config.seeds, SYSTEM)
 
 
 def run(
@@ -757,10 +729,10 @@ def run(
         ``walls`` (outcomes by the start's distance to the outer walls) and ``meta``.
     """
     config = config if config is not None else (QUICK if quick else FULL)
-    seed_list = _seeds(seeds, config)
+    seed_list = _seed_list(seeds, config)
     jobs = [("paper-net", seed) for seed in seed_list[: config.paper_net_seeds]]
     jobs += [(setting, seed) for setting in ("collision-replay", "uniform-replay") for seed in seed_list]
-    bar = _bar(len(jobs), progress)
+    bar = progress_bar(len(jobs), progress, SYSTEM)
     outputs: dict[tuple[str, int], dict] = {}
     started = time.perf_counter()
     try:

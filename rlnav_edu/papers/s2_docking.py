@@ -34,7 +34,8 @@ import numpy as np
 import pandas as pd
 
 from rlnav_edu.agents.dqn import DQN
-from rlnav_edu.papers.report import Report, summary_row
+from rlnav_edu.experiments import learning_episode
+from rlnav_edu.papers.report import Report, resolve_seeds, summary_row
 from rlnav_edu.worlds.docking import DockingWorld, docking_trials
 
 __all__ = ["AGENT", "FULL", "PAPER", "QUICK", "WIDTHS", "S2Config", "evaluate_policy", "run", "train_run"]
@@ -148,16 +149,7 @@ def train_run(width: int, seed: int, config: S2Config = FULL) -> dict:
     env.reset(seed=seed)
     for episode in range(1, config.episodes + 1):
         started = time.perf_counter()
-        obs, info = env.reset()
-        action = agent.start(obs)
-        episode_return = 0.0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(action)
-            episode_return += reward
-            if terminated or truncated:
-                agent.end(reward, obs, terminated)
-                break
-            action = agent.step(reward, obs)
+        episode_return, info = learning_episode(agent, env)
         train_s += time.perf_counter() - started
         online.append((episode, bool(info["is_success"]), episode_return))
         if episode == config.paper_episodes:
@@ -195,16 +187,7 @@ def _trial_kwargs(config: S2Config) -> dict:
 
 
 def _seed_list(seeds, config: S2Config) -> list[int]:
-    if seeds is None:
-        return list(range(config.seeds))
-    if isinstance(seeds, int | np.integer) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise ValueError(f"s2: seeds must be a positive count or a list of seeds, got {seeds}")
-        return list(range(int(seeds)))
-    seed_list = [int(s) for s in seeds]
-    if not seed_list or len(set(seed_list)) != len(seed_list):
-        raise ValueError(f"s2: seeds must be a non-empty list of distinct integers, got {seeds!r}")
-    return seed_list
+    return resolve_seeds(seeds, config.seeds, SYSTEM)
 
 
 def run(*, quick: bool = False, seeds=None, executor=None, config: S2Config | None = None) -> Report:

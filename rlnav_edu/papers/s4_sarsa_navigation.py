@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import math
-import sys
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -51,7 +50,7 @@ from rlnav_edu.agents.policies import argmax_random, epsilon_greedy
 from rlnav_edu.agents.tabular import QLearning, Sarsa
 from rlnav_edu.experiments import train
 from rlnav_edu.features import FeatureMap, TileCoder
-from rlnav_edu.papers.report import Report, load_summary, summary_row
+from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, summary_row
 from rlnav_edu.worlds.rooms import SquareRoom
 from rlnav_edu.worlds.wrappers import TWO_PI, QuantizedNavObservation, SectorNavObservation
 
@@ -565,27 +564,8 @@ def make_figures(summary: pd.DataFrame, curves: pd.DataFrame, paths: dict | None
 
 
 # ==================================================================== the experiment
-def _seeds(seeds, config: S4Config) -> list[int]:
-    if seeds is None:
-        return list(range(config.seeds))
-    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise ValueError(f"s4: seeds must be a positive count or a list of seeds, got {seeds}")
-        return list(range(int(seeds)))
-    seed_list = [int(s) for s in seeds]
-    if not seed_list or len(set(seed_list)) != len(seed_list):
-        raise ValueError(f"s4: seeds must be a non-empty list of distinct integers, got {seeds!r}")
-    return seed_list
-
-
-def _bar(total: int, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc="s4 runs", file=sys.stderr)
+def _seed_list(seeds, config) -> list[int]:
+    return resolve_seeds(seeds, config.seeds, SYSTEM)
 
 
 def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executor | None = None,
@@ -615,9 +595,9 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
         ``runs`` (per run: steps, wall time, online collision rate).
     """
     config = config if config is not None else (QUICK if quick else FULL)
-    seed_list = _seeds(seeds, config)
+    seed_list = _seed_list(seeds, config)
     jobs = [(setting, seed) for setting in [*SETTINGS, *config.ablations] for seed in seed_list]
-    bar = _bar(len(jobs), progress)
+    bar = progress_bar(len(jobs), progress, SYSTEM)
     outputs: dict[tuple[str, int], dict] = {}
     started = time.perf_counter()
     try:
