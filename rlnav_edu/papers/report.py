@@ -23,7 +23,7 @@ from rlnav_edu._io import atomic_write as _atomic_write
 from rlnav_edu.stats import mean_ci
 
 __all__ = ["SUMMARY_COLUMNS", "Report", "load_summary", "progress_bar", "render_table", "resolve_seeds",
-           "summary_row", "update_table"]
+           "run_jobs", "summary_row", "update_table"]
 
 #: The columns of every summary frame, in order.
 SUMMARY_COLUMNS = ["system", "setting", "metric", "paper", "ours", "ci_low", "ci_high",
@@ -55,6 +55,35 @@ def progress_bar(total: int, enabled: bool | None, system: str):
     from rlnav_edu.experiments import _progress
 
     return _progress(total, f"{system} runs", enabled)
+
+
+def run_jobs(function, jobs, config, *, executor=None, bar=None) -> dict:
+    """``function(*job, config)`` for every job (a tuple such as ``(setting, seed)``).
+
+    Runs them here one after the other, or on ``executor`` (any ``concurrent.futures``
+    executor: a process pool, a Dask client's), in the order given (submit the long jobs
+    first), advancing ``bar`` as each finishes. Returns the outputs by job; each depends
+    only on its job and the config, so the executor never changes them.
+    """
+    import concurrent.futures
+
+    outputs: dict = {}
+    try:
+        if executor is None:
+            for job in jobs:
+                outputs[job] = function(*job, config)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            futures = {executor.submit(function, *job, config): job for job in jobs}
+            for future in concurrent.futures.as_completed(futures):
+                outputs[futures[future]] = future.result()
+                if bar is not None:
+                    bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return outputs
 
 
 def summary_row(system: str, setting: str, metric: str, per_seed: Iterable[float], *,

@@ -49,7 +49,7 @@ import pandas as pd
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.experiments import learning_episode
 from rlnav_edu.nn.network import TwoStreamNet
-from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, summary_row
+from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.greenhouse import Greenhouse, held_out_pairs
@@ -733,25 +733,8 @@ def run(
     jobs = [("paper-net", seed) for seed in seed_list[: config.paper_net_seeds]]
     jobs += [(setting, seed) for setting in ("collision-replay", "uniform-replay") for seed in seed_list]
     bar = progress_bar(len(jobs), progress, SYSTEM)
-    outputs: dict[tuple[str, int], dict] = {}
     started = time.perf_counter()
-    try:
-        if executor is None:
-            for job in jobs:
-                outputs[job] = run_one(*job, config)
-                if bar is not None:
-                    bar.update(1)
-        else:
-            futures = {
-                executor.submit(run_one, setting, seed, config): (setting, seed) for setting, seed in jobs
-            }
-            for future in concurrent.futures.as_completed(futures):
-                outputs[futures[future]] = future.result()
-                if bar is not None:
-                    bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+    outputs = run_jobs(run_one, jobs, config, executor=executor, bar=bar)
     total_s = time.perf_counter() - started
     ordered = [outputs[job] for job in sorted(jobs, key=lambda j: (SETTINGS.index(j[0]), j[1]))]
     results = pd.concat([o["results"] for o in ordered], ignore_index=True)

@@ -50,7 +50,7 @@ from rlnav_edu.agents.policies import argmax_random, epsilon_greedy
 from rlnav_edu.agents.tabular import QLearning, Sarsa
 from rlnav_edu.experiments import train
 from rlnav_edu.features import FeatureMap, TileCoder
-from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, summary_row
+from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.worlds.rooms import SquareRoom
 from rlnav_edu.worlds.wrappers import TWO_PI, QuantizedNavObservation, SectorNavObservation
 
@@ -598,24 +598,8 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
     seed_list = _seed_list(seeds, config)
     jobs = [(setting, seed) for setting in [*SETTINGS, *config.ablations] for seed in seed_list]
     bar = progress_bar(len(jobs), progress, SYSTEM)
-    outputs: dict[tuple[str, int], dict] = {}
     started = time.perf_counter()
-    try:
-        if executor is None:
-            for setting, seed in jobs:
-                outputs[setting, seed] = run_one(setting, seed, config)
-                if bar is not None:
-                    bar.update(1)
-        else:
-            futures = {executor.submit(run_one, setting, seed, config): (setting, seed)
-                       for setting, seed in jobs}
-            for future in concurrent.futures.as_completed(futures):
-                outputs[futures[future]] = future.result()
-                if bar is not None:
-                    bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+    outputs = run_jobs(run_one, jobs, config, executor=executor, bar=bar)
     total_s = time.perf_counter() - started
     ordered = [outputs[job] for job in jobs]
     results = pd.concat([o["results"] for o in ordered], ignore_index=True)
