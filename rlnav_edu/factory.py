@@ -310,6 +310,7 @@ def check_compatible(agent: Agent, env: gym.Env) -> None:
     obs_dim = getattr(agent, "obs_dim", None)
     if obs_dim is not None:
         space = env.observation_space
-        if not isinstance(space, gym.spaces.Box) or space.shape != (int(obs_dim),):
-            raise ValueError(f"the {agent.algo!r} agent expects observations of shape ({obs_dim},), "
+        shape = tuple(obs_dim) if isinstance(obs_dim, tuple | list) else (int(obs_dim),)
+        if not isinstance(space, gym.spaces.Box) or space.shape != shape:
+            raise ValueError(f"the {agent.algo!r} agent expects observations of shape {shape}, "
                              f"world {world!r} has observation space {_one_line(space)}")

@@ -10,6 +10,8 @@ r"""Replay memories on preallocated numpy arrays.
   2016): :math:`P(i) = p_i^\alpha / \sum_k p_k^\alpha` with :math:`p_i = |\delta_i| + \epsilon`,
   sampled through a sum-tree in :math:`O(\log N)`, and importance-sampling weights
   :math:`w_i = (N P(i))^{-\beta} / \max_j w_j` with :math:`\beta` annealed to 1.
+* :class:`FrameStackReplay` — uniform replay of stacked camera frames (seed S3) that stores
+  each frame once, not ``2k`` times.
 
 A transition is ``(obs, action, reward, next_obs, terminated)``: ``terminated``
 means the episode really ended (no bootstrap). A time-limit truncation is
@@ -26,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CollisionReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree", "n_step_return"]
+__all__ = ["CollisionReplay", "FrameStackReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree", "n_step_return"]
 
 
 def n_step_return(rewards, gamma: float) -> float:
@@ -327,3 +329,133 @@ class PrioritizedReplay(ReplayBuffer):
         priorities = np.abs(np.asarray(td_errors, dtype=np.float64)) + self.eps
         self.max_priority = max(self.max_priority, float(priorities.max()))
         self.tree.set(indices, priorities**self.alpha)
+
+
+class FrameStackReplay:
+    r"""Uniform replay of stacked-frame observations that stores every frame once (seed S3).
+
+    An observation of shape ``(k, *frame_shape)`` is the last ``k`` frames
+    (``gymnasium.wrappers.FrameStackObservation``), so consecutive observations share
+    ``k - 1`` frames and a plain buffer would hold each frame ``2k`` times (in ``obs`` and
+    ``next_obs`` of ``k`` transitions). Here frames live once in a ring of ``frame_capacity``
+    slots and a transition keeps the serial numbers of its ``2k`` frames:
+
+    * when ``obs`` equals the previous transition's ``next_obs`` (the episode goes on), its
+      frames are already stored and their serials are reused;
+    * when ``next_obs[:-1]`` equals ``obs[1:]`` (a frame stack moved on by one frame), only
+      ``next_obs[-1]`` is stored;
+    * otherwise (an episode's first observation, or observations that are not a frame stack)
+      each frame is stored, consecutive equal frames once (a stack padded at reset repeats its
+      first frame).
+
+    Every reuse is checked by equality, so a sample always returns exactly the arrays that
+    were added. A transition whose oldest frame has been overwritten is dropped from the tail,
+    so with many very short episodes fewer than ``capacity`` transitions may be held.
+
+    Memory: ``frame_capacity`` frames plus 2k int64 serials and 18 bytes of action, reward,
+    flags per transition; with the default ``frame_capacity = 1.1 capacity + 2k`` and
+    ``4 x 48 x 64`` uint8 frames, 100,000 transitions take about 346 MB (a plain buffer:
+    2.46 GB). :attr:`nbytes` reports it.
+
+    Parameters
+    ----------
+    capacity : int
+        Transitions kept.
+    obs_shape : tuple of int
+        ``(k, *frame_shape)``.
+    obs_dtype : numpy dtype, default uint8
+    frame_capacity : int, optional
+        Frame slots (default ``capacity + capacity // 10 + 2k``).
+    n_step : int, default 1
+        Only 1 is supported.
+    gamma : float, default 0.99
+        Unused (kept for the common replay signature).
+    """
+
+    def __init__(self, capacity, obs_shape, *, obs_dtype=np.uint8, frame_capacity=None, n_step=1, gamma=0.99):
+        if capacity < 1:
+            raise ValueError(f"capacity must be >= 1, got {capacity}")
+        if n_step != 1:
+            raise ValueError(f"FrameStackReplay supports n_step=1 only, got {n_step}")
+        obs_shape = (int(obs_shape),) if np.isscalar(obs_shape) else tuple(int(s) for s in obs_shape)
+        if len(obs_shape) < 2:
+            raise ValueError(f"FrameStackReplay needs observations (k, *frame_shape), got shape {obs_shape}")
+        self.capacity, self.obs_shape = int(capacity), obs_shape
+        self.k, self.frame_shape = obs_shape[0], obs_shape[1:]
+        self.frame_capacity = (self.capacity + self.capacity // 10 + 2 * self.k if frame_capacity is None
+                               else int(frame_capacity))
+        if self.frame_capacity < 2 * self.k:
+            raise ValueError(f"frame_capacity must be >= 2k = {2 * self.k}, got {frame_capacity}")
+        self.n_step, self.gamma = 1, float(gamma)
+        self.frames = np.zeros((self.frame_capacity, *self.frame_shape), dtype=obs_dtype)
+        self.frame_ids = np.zeros((self.capacity, 2 * self.k), dtype=np.int64)  # obs, then next_obs
+        self.actions = np.zeros(self.capacity, dtype=np.int64)
+        self.rewards = np.zeros(self.capacity, dtype=np.float32)
+        self.terminated = np.zeros(self.capacity, dtype=bool)
+        self.pos = 0
+        self.size = 0
+        self.n_added = 0
+        self.n_frames = 0  # frames written over the buffer's life (the next serial)
+        self._last_next = None  # (array, serials) of the last next_obs
+
+    def __len__(self) -> int:
+        return self.size
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the buffer's arrays."""
+        return sum(a.nbytes for a in (self.frames, self.frame_ids, self.actions, self.rewards, self.terminated))
+
+    def _store_frame(self, frame) -> int:
+        serial = self.n_frames
+        self.frames[serial % self.frame_capacity] = frame
+        self.n_frames += 1
+        return serial
+
+    def _store_stack(self, stack) -> list[int]:
+        serials = [self._store_frame(stack[0])]
+        for j in range(1, self.k):
+            same = np.array_equal(stack[j], stack[j - 1])
+            serials.append(serials[-1] if same else self._store_frame(stack[j]))
+        return serials
+
+    def add(self, obs, action, reward, next_obs, terminated, truncated=False) -> None:
+        """Store one environment step (``truncated`` is accepted for the common signature)."""
+        obs, next_obs = np.asarray(obs), np.asarray(next_obs)
+        if obs.shape != self.obs_shape or next_obs.shape != self.obs_shape:
+            raise ValueError(f"FrameStackReplay: observations must have shape {self.obs_shape}, "
+                             f"got {obs.shape} and {next_obs.shape}")
+        last = self._last_next
+        if last is not None and np.array_equal(obs, last[0]):
+            obs_ids = last[1]
+        else:
+            obs_ids = self._store_stack(obs)
+        if np.array_equal(next_obs[:-1], obs[1:]):
+            next_ids = [*obs_ids[1:], self._store_frame(next_obs[-1])]
+        else:
+            next_ids = self._store_stack(next_obs)
+        self._last_next = (next_obs.copy(), next_ids)
+        # drop the oldest transitions whose frames have just been overwritten
+        oldest_kept = self.n_frames - self.frame_capacity
+        while self.size and self.frame_ids[(self.pos - self.size) % self.capacity].min() < oldest_kept:
+            self.size -= 1
+        i = self.pos
+        self.frame_ids[i, : self.k] = obs_ids
+        self.frame_ids[i, self.k :] = next_ids
+        self.actions[i] = action
+        self.rewards[i] = reward
+        self.terminated[i] = terminated
+        self.pos = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+        self.n_added += 1
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """``batch_size`` transitions drawn uniformly with replacement (the stacks rebuilt from the frames)."""
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        offsets = rng.integers(0, self.size, size=batch_size)
+        indices = (self.pos - self.size + offsets) % self.capacity
+        slots = self.frame_ids[indices] % self.frame_capacity
+        stacks = self.frames[slots]  # (B, 2k, *frame_shape)
+        return {"obs": stacks[:, : self.k], "actions": self.actions[indices], "rewards": self.rewards[indices],
+                "next_obs": stacks[:, self.k :], "terminated": self.terminated[indices], "indices": indices}

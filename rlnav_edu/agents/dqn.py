@@ -41,13 +41,13 @@ from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.losses import LOSSES
 from rlnav_edu.nn.network import build_network
 from rlnav_edu.nn.optim import Adam, StepLR, clip_grad_norm
-from rlnav_edu.replay import CollisionReplay, PrioritizedReplay, ReplayBuffer
+from rlnav_edu.replay import CollisionReplay, FrameStackReplay, PrioritizedReplay, ReplayBuffer
 
 __all__ = ["DQN", "DQN_ALGOS", "REPLAYS", "double_dqn_target", "dqn_target"]
 
 #: The three registry names this class answers to.
 DQN_ALGOS = ("dqn", "ddqn", "d3qn")
-REPLAYS = ("uniform", "collision", "prioritized")
+REPLAYS = ("uniform", "collision", "prioritized", "frames")
 #: Weight initialisation of the default MLP: PyTorch's U(±1/sqrt(fan_in)) for weights and biases
 #: (what SB3 and CleanRL get). Measured on CartPole-v1 with the defaults (seeds 0-5): a greedy
 #: mean >= 475 at some 5k-step check on 5 of 6 seeds, against 3 of 6 with He / Glorot init.
@@ -146,8 +146,9 @@ class DQN(Agent):
 
     Parameters
     ----------
-    obs_dim : int
-        Length of the flat observation vector.
+    obs_dim : int or tuple of int
+        Length of the flat observation vector, or the observation's shape (e.g. ``(4, 24, 32)``
+        stacked camera frames for S3's image networks).
     n_actions : int
     hidden : tuple of int, default (128, 128)
         Hidden layer widths of the MLP (ignored when ``network`` is given).
@@ -168,7 +169,9 @@ class DQN(Agent):
         Hard target copy every this many environment steps (unused with ``tau``).
     tau : float, optional
         Soft target update after every update (seed S0) instead of hard copies.
-    replay : {"uniform", "collision", "prioritized"}, default "uniform"
+    replay : {"uniform", "collision", "prioritized", "frames"}, default "uniform"
+        ``"frames"``: :class:`~rlnav_edu.replay.FrameStackReplay`, for stacked frames (each
+        frame stored once).
     epsilon : (start, end, steps), default (1.0, 0.04, 8_000)
         Linear ε schedule over environment steps.
     loss : {"huber", "mse"}, default "huber"
@@ -186,6 +189,9 @@ class DQN(Agent):
         ``{"type": "two_stream", "goal_dim": 3, "n_beams": 104, "n_actions": 5}``).
     lr_decay : (step_size, factor), optional
         StepLR: multiply ``lr`` by ``factor`` every ``step_size`` updates (S1).
+    obs_dtype : numpy dtype name, optional
+        The dtype observations are kept in (and stored in the replay): default the network's
+        (float32); ``"uint8"`` keeps camera frames as bytes (the image network scales them).
     blas_threads : int or None, default 1
         BLAS threads while an episode runs (from ``start`` to ``end``; restored after):
         at these matrix sizes one thread is fastest and several are 10-20x slower on a
@@ -225,8 +231,16 @@ class DQN(Agent):
         network=None,
         lr_decay=None,
         blas_threads=1,
+        obs_dtype=None,
     ):
-        self.obs_dim = _positive_int("obs_dim", obs_dim)
+        if isinstance(obs_dim, tuple | list):
+            self.obs_shape = tuple(_positive_int("obs_dim entry", d) for d in obs_dim)
+            if not self.obs_shape:
+                raise ValueError("DQN: obs_dim must be an int or a non-empty shape, got ()")
+            self.obs_dim = self.obs_shape
+        else:
+            self.obs_dim = _positive_int("obs_dim", obs_dim)
+            self.obs_shape = (self.obs_dim,)
         self.n_actions = _positive_int("n_actions", n_actions)
         self.hidden = tuple(_positive_int("hidden width", h) for h in hidden)
         self.double, self.dueling = bool(double), bool(dueling)
@@ -265,10 +279,12 @@ class DQN(Agent):
             sizes = [self.obs_dim, *self.hidden, self.n_actions]
             network = {"type": "mlp", "sizes": sizes, "dueling": self.dueling, **DEFAULT_INIT}
         self.online = build_network(network, seed=master.integers(2**63))
+        self.obs_dtype = self.online.dtype if obs_dtype is None else np.dtype(obs_dtype)
+        self._obs_dtype_name = None if obs_dtype is None else self.obs_dtype.name
         try:
-            out_shape = self.online.predict(np.zeros((1, self.obs_dim), self.online.dtype)).shape
+            out_shape = self.online.predict(np.zeros((1, *self.obs_shape), self.obs_dtype)).shape
         except ValueError as error:
-            raise ValueError(f"DQN: the network does not take observations of size {obs_dim}: "
+            raise ValueError(f"DQN: the network does not take observations of shape {self.obs_shape}: "
                              f"{error}") from None
         if out_shape != (1, self.n_actions):
             raise ValueError(f"DQN: the network outputs {out_shape[1:]} values, expected "
@@ -293,9 +309,13 @@ class DQN(Agent):
         if self.replay_kind == "collision":
             if self.n_step != 1:
                 raise ValueError("DQN: collision replay supports n_step=1 only")
-            return CollisionReplay(self.buffer_size, self.obs_dim, gamma=self.gamma, **kwargs)
-        cls = PrioritizedReplay if self.replay_kind == "prioritized" else ReplayBuffer
-        return cls(self.buffer_size, self.obs_dim, n_step=self.n_step, gamma=self.gamma, **kwargs)
+            return CollisionReplay(self.buffer_size, self.obs_shape, gamma=self.gamma, obs_dtype=self.obs_dtype,
+                                   **kwargs)
+        if self.replay_kind == "frames" and len(self.obs_shape) < 2:
+            raise ValueError(f"DQN: replay='frames' needs stacked observations (k, ...), got shape {self.obs_shape}")
+        cls = {"prioritized": PrioritizedReplay, "frames": FrameStackReplay}.get(self.replay_kind, ReplayBuffer)
+        return cls(self.buffer_size, self.obs_shape, n_step=self.n_step, gamma=self.gamma,
+                   obs_dtype=self.obs_dtype, **kwargs)
 
     def current_epsilon(self) -> float:
         """ε after :attr:`steps` environment steps (linear schedule)."""
@@ -319,8 +339,8 @@ class DQN(Agent):
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         r"""One gradient step on a minibatch; returns ``{"loss", "q_mean"}``.
 
-        ``batch`` holds ``obs`` (B, obs_dim), ``actions`` (B,), ``rewards`` (B,),
-        ``next_obs`` (B, obs_dim), ``terminated`` (B,) and optionally ``discount``
+        ``batch`` holds ``obs`` (B, *obs_shape), ``actions`` (B,), ``rewards`` (B,),
+        ``next_obs`` (B, *obs_shape), ``terminated`` (B,) and optionally ``discount``
         (n-step :math:`\gamma^k`) and ``weights`` (importance sampling). The loss
         is :math:`\frac1B\sum_i w_i\,\ell(Q_\theta(s_i, a_i) - y_i)` with :math:`y_i` from
         :func:`double_dqn_target` (or :func:`dqn_target`), held constant.
@@ -380,19 +400,19 @@ class DQN(Agent):
             if self._blas_limit is None:
                 self._blas_limit = BlasThreadLimit(self.blas_threads)
             self._blas_limit.__enter__()
-        self._obs = np.asarray(obs, dtype=self.online.dtype)
+        self._obs = np.asarray(obs, dtype=self.obs_dtype)
         self._action = self._act(self._obs)
         return self._action
 
     def step(self, reward, obs) -> int:
-        obs = np.asarray(obs, dtype=self.online.dtype)
+        obs = np.asarray(obs, dtype=self.obs_dtype)
         self._observe(reward, obs, False, False)
         self._obs = obs
         self._action = self._act(obs)
         return self._action
 
     def end(self, reward, obs, terminated) -> None:
-        obs = np.asarray(obs, dtype=self.online.dtype)
+        obs = np.asarray(obs, dtype=self.obs_dtype)
         self._observe(reward, obs, bool(terminated), not terminated)
         self._obs = None
         if self._blas_limit is not None:
@@ -423,7 +443,7 @@ class DQN(Agent):
     def config(self) -> dict[str, Any]:
         """The constructor's keyword arguments (JSON-ready)."""
         return {
-            "obs_dim": self.obs_dim,
+            "obs_dim": list(self.obs_shape) if isinstance(self.obs_dim, tuple) else self.obs_dim,
             "n_actions": self.n_actions,
             "hidden": list(self.hidden),
             "double": self.double,
@@ -445,6 +465,7 @@ class DQN(Agent):
             "network": self.network_config,
             "lr_decay": None if self.lr_decay is None else list(self.lr_decay),
             "blas_threads": self.blas_threads,
+            "obs_dtype": self._obs_dtype_name,
         }
 
     def save(self, path: str | os.PathLike) -> Path:

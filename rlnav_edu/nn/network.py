@@ -338,7 +338,8 @@ def build_network(config: dict, seed=None) -> Network:
 
     ``{"type": "mlp", "sizes": [...], "dueling": ..., "init": ..., "dtype": "float32"}`` or
     ``{"type": "two_stream", "goal_dim": ..., "n_beams": ..., ...}`` (the keyword arguments of
-    :class:`TwoStreamNet`).
+    :class:`TwoStreamNet`) or ``{"type": "image", "in_shape": [C, H, W], "n_actions": ..., ...}``
+    (those of :class:`rlnav_edu.nn.image.ImageQNet`).
     """
     options = dict(config)
     kind = options.pop("type", None)
@@ -348,4 +349,9 @@ def build_network(config: dict, seed=None) -> Network:
         return MLP(sizes, seed=seed, dtype=dtype, **options)
     if kind == "two_stream":
         return TwoStreamNet(seed=seed, dtype=dtype, **options)
-    raise ValueError(f"network type must be 'mlp' or 'two_stream', got {kind!r}")
+    if kind == "image":  # seed S3's convolutional nets (rlnav_edu.nn.image imports this module)
+        from rlnav_edu.nn.image import ImageQNet
+
+        in_shape, n_actions = options.pop("in_shape"), options.pop("n_actions")
+        return ImageQNet(in_shape, n_actions, seed=seed, dtype=dtype, **options)
+    raise ValueError(f"network type must be 'mlp', 'two_stream' or 'image', got {kind!r}")

@@ -29,6 +29,9 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # Seed S4's world (rlnav_edu.worlds.rooms): a TurtleBot3-style walled 4 m x 4 m room with four
     # symmetric boxes (obstacles="none" | "boxes" | "random"), progress reward, held-out pairs.
     "rlnav_edu/SquareRoom-v0": ("rlnav_edu.worlds.rooms:SquareRoom", 500, {"obstacles": "boxes"}),
+    # Seed S3's line tracking (rlnav_edu.worlds.line_track): a 48 x 64 grey camera frame of the floor
+    # ahead, 4 actions, track="oval" | "s-curves". 1000 = LineTrackWorld's own max_steps.
+    "rlnav_edu/LineTrack-v0": ("rlnav_edu.worlds.line_track:LineTrackWorld", 1000, {}),
     # Nav-v0 seen through the S4 observation wrappers (rlnav_edu.worlds.wrappers): a Discrete
     # quantised state for tabular agents, a small Box (sector minima, distance, sin/cos bearing)
     # for tile coding. Both take the wrapper's keywords and every NavWorld option.
