@@ -454,7 +454,10 @@ class FrameStackReplay:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         offsets = rng.integers(0, self.size, size=batch_size)
-        indices = (self.pos - self.size + offsets) % self.capacity
+        # the live transitions are the ring slots pos - size .. pos - 1; when full, slot j is draw j,
+        # as in ReplayBuffer (so equal generators draw the same transitions from both)
+        tail = 0 if self.size == self.capacity else self.pos - self.size
+        indices = (tail + offsets) % self.capacity
         slots = self.frame_ids[indices] % self.frame_capacity
         stacks = self.frames[slots]  # (B, 2k, *frame_shape)
         return {"obs": stacks[:, : self.k], "actions": self.actions[indices], "rewards": self.rewards[indices],

@@ -254,7 +254,7 @@ class Track:
         return np.flatnonzero((x - b[:, 0]) ** 2 + (y - b[:, 1]) ** 2 <= (b[:, 2] + radius) ** 2).tolist()
 
     def paint_grid(self, ax, bx, ay, by, segments=None) -> np.ndarray:
-        """Boolean mask, shape ``(len(ax), len(bx))``, of the grid points
+        r"""Boolean mask, shape ``(len(ax), len(bx))``, of the grid points
         :math:`(a^x_i + b^x_j,\ a^y_i + b^y_j)` [m] on the painted line (see
         :meth:`Segment.paint_grid`). ``segments``: the indices to test (e.g. from
         :meth:`near`); default all."""
