@@ -69,7 +69,7 @@ def test_reproduce_s3_quick_end_to_end(tmp_path):
 
 
 def _tiny():
-    return with_budget(QUICK, steps=400, check_every=2, check_starts=2, eval_starts=2,
+    return with_budget(QUICK, steps={"oval": 400, "s-curves": 400}, check_every=2, check_starts=2, eval_starts=2,
                        agent={**QUICK.agent, "learning_starts": 150, "epsilon": (1.0, 0.1, 300)})
 
 
@@ -78,7 +78,7 @@ def test_train_run_is_reproducible_and_keeps_the_best_check():
     a, b = train_run("s-curves-d3qn-1frame", 3, config), train_run("s-curves-d3qn-1frame", 3, config)
     pd.testing.assert_frame_equal(a["results"], b["results"])
     assert a["checks"] == b["checks"] and a["episodes"] == b["episodes"]
-    assert a["episodes"][-1][1] >= config.steps
+    assert a["episodes"][-1][1] >= config.steps["s-curves"] or a["best_check"] == 1.0
     assert a["warmup_episodes"] >= 1
     scored = [c for c in a["checks"] if c[0] % config.check_every == 0]
     assert scored, "a scored check every check_every episodes"

@@ -13,7 +13,9 @@ way after just 57 training epochs" while the DQN "is not able" to, with a fall p
   D3QN = double target + S3's Table I (no pooling, value and advantage branches), DQN = the
   plain target + Table II (max pooling, one FC layer), the convolutions scaled to 24 x 32
   frames (:data:`NETWORK`); every other setting is shared (:data:`AGENT`);
-* each (setting, seed) run trains for :attr:`S3Config.steps` environment steps. After every
+* each (setting, seed) run trains for at most :attr:`S3Config.steps` environment steps (8k on
+  the oval, 12k on the S-curves), stopping early after two consecutive perfect scored checks.
+  After every
   training episode past the warm-up a greedy *check* drives from fixed check starts (both
   directions); ``episodes_to_learn`` is the first episode, counted after the warm-up, after
   which every check lap is completed (its env steps are kept beside it). Every
@@ -37,6 +39,7 @@ import pandas as pd
 from gymnasium.wrappers import FrameStackObservation
 
 from rlnav_edu.agents.dqn import DQN
+from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.papers.report import Report, summary_row
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.line_track import LineTrackWorld, line_track_starts
@@ -79,10 +82,13 @@ class S3Config:
 
     Attributes
     ----------
-    steps : int
-        Environment steps per run (warm-up included).
+    steps : dict
+        Environment steps per run (warm-up included), by track: the budget.
     check_every : int
         Episodes between scored checks (after the warm-up).
+    stop_after_perfect : int or None
+        Stop a run early after this many consecutive scored checks that complete every lap
+        (the best check cannot score higher; the same rule for every setting). None: never.
     check_starts, eval_starts : int
         Sizes of the fixed check and held-out evaluation start sets (half each direction).
     seeds : int
@@ -99,8 +105,9 @@ class S3Config:
         The image network's config without ``in_shape``, ``n_actions``, ``pool``, ``dueling``.
     """
 
-    steps: int = 15_000
+    steps: dict = field(default_factory=lambda: {"oval": 8_000, "s-curves": 12_000})
     check_every: int = 5
+    stop_after_perfect: int | None = 2
     check_starts: int = 6
     eval_starts: int = 20
     seeds: int = 5
@@ -113,8 +120,8 @@ class S3Config:
 
 
 FULL = S3Config()
-QUICK = S3Config(steps=900, check_every=4, check_starts=2, eval_starts=4, seeds=2,
-                 agent={**AGENT, "learning_starts": 300, "epsilon": (1.0, 0.05, 600), "target_update": 300},
+QUICK = S3Config(steps={"oval": 600, "s-curves": 600}, check_every=4, check_starts=2, eval_starts=4, seeds=2,
+                 agent={**AGENT, "learning_starts": 200, "epsilon": (1.0, 0.05, 400), "target_update": 200},
                  network={**NETWORK, "channels": [4, 8, 8], "hidden": 32})
 
 
@@ -176,12 +183,19 @@ def evaluate_policy(agent: DQN, envs: list, starts: list[dict], stop_at_failure:
 def train_run(setting: str, seed: int, config: S3Config = FULL) -> dict:
     """Train one learner of ``setting`` with ``seed``; score its best check on the held-out starts.
 
-    Module-level so process pools and Dask can ship it. Returns ``results`` (one row per
+    Module-level so process pools and Dask can ship it. BLAS runs on one thread throughout
+    (checks and evaluation included: at these sizes more threads only wait on each other,
+    see :mod:`rlnav_edu.nn.blas`). Returns ``results`` (one row per
     held-out start), ``episodes`` (per training episode: steps, return, success, length),
     ``checks`` (episode, steps, score, lateral error of each scored check), ``episodes_to_learn``
     and ``steps_to_learn`` (NaN if never), ``warmup_episodes``, ``train_s`` (training only),
     ``run_s`` (everything) and ``best_episode``.
     """
+    with BlasThreadLimit(1):
+        return _train_run(setting, seed, config)
+
+
+def _train_run(setting: str, seed: int, config: S3Config) -> dict:
     run_started = time.perf_counter()
     track = SETTINGS[setting][0]
     env = make_env(setting, config)
@@ -193,9 +207,10 @@ def train_run(setting: str, seed: int, config: S3Config = FULL) -> dict:
     best = (-1.0, -math.inf, 0, agent.online.flat_params.copy())  # (score, -lateral, episode, params)
     warmup_episodes = None
     learned_episode, learned_steps = math.nan, math.nan
-    train_s, episode = 0.0, 0
+    train_s, episode, perfect_in_a_row = 0.0, 0, 0
+    budget = config.steps[track] if isinstance(config.steps, dict) else int(config.steps)
     env.reset(seed=seed)
-    while agent.steps < config.steps:
+    while agent.steps < budget:
         started = time.perf_counter()
         obs, info = env.reset()
         action = agent.start(obs)
@@ -227,6 +242,10 @@ def train_run(setting: str, seed: int, config: S3Config = FULL) -> dict:
                 checks.append((after, agent.steps, score, lateral))
                 if (score, -lateral) > best[:2]:
                     best = (score, -lateral, after, agent.online.flat_params.copy())
+            if scored:
+                perfect_in_a_row = perfect_in_a_row + 1 if complete else 0
+                if config.stop_after_perfect is not None and perfect_in_a_row >= config.stop_after_perfect:
+                    break
     agent.online.flat_params[...] = best[3]
     results = evaluate_policy(agent, [make_env(setting, config) for _ in eval_set], eval_set)
     for column, value in (("system", SYSTEM), ("setting", setting), ("algo", agent.algo), ("seed", seed),
