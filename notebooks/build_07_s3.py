@@ -98,7 +98,7 @@ a dueling head needs one advantage per action, so ours has 4. Convolutions are n
     ("markdown", r"""### S3.3 A short training run, and what the first convolution learned
 
 A D3QN on the oval for 2,000 steps (0.4k warm-up), then its greedy policy from 4 fixed starts,
-both directions (`s3.evaluate_policy`). The full experiment trains up to 8k / 12k steps per run; this is
+both directions (`s3.evaluate_policy`). The full experiment trains up to 8k / 10k steps per run; this is
 the same code on a lesson's budget, so its numbers mean little."""),
     ("code", r"""from rlnav_edu.worlds.line_track import line_track_starts
 
@@ -130,7 +130,7 @@ fig.suptitle("first-layer filters: one column per filter, one row per frame of t
     ("markdown", r"""### S3.4 The full run (committed in `docs/papers/s3/`)
 
 `rlnav-edu reproduce s3 --out docs/papers/s3 --workers 2`: six settings x 5 paired seeds, at
-most 8k (oval) / 12k (S-curves) environment steps each, stopping after two consecutive perfect checks. The oval with the fair penalty (−10 for both), the oval with S3's own
+most 8k (oval) / 10k (S-curves) environment steps each, stopping after two consecutive perfect checks. The oval with the fair penalty (−10 for both), the oval with S3's own
 −1 for the DQN, the S-curves with D3QN and DQN, and the S-curves without the frame stack.
 `episodes_to_learn` counts training episodes after the 1k-step warm-up until a greedy check
 from 6 fixed starts (both directions) completes every lap; `lap_success` scores the best

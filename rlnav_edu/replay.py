@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CollisionReplay", "FrameStackReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree", "n_step_return"]
+__all__ = ["CollisionReplay", "FrameStackReplay", "PrioritizedReplay", "ReplayBuffer", "SumTree",
+           "n_step_return"]
 
 
 def n_step_return(rewards, gamma: float) -> float:
@@ -404,7 +405,8 @@ class FrameStackReplay:
     @property
     def nbytes(self) -> int:
         """Bytes held by the buffer's arrays."""
-        return sum(a.nbytes for a in (self.frames, self.frame_ids, self.actions, self.rewards, self.terminated))
+        arrays = (self.frames, self.frame_ids, self.actions, self.rewards, self.terminated)
+        return sum(a.nbytes for a in arrays)
 
     def _store_frame(self, frame) -> int:
         serial = self.n_frames
@@ -450,7 +452,7 @@ class FrameStackReplay:
         self.n_added += 1
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """``batch_size`` transitions drawn uniformly with replacement (the stacks rebuilt from the frames)."""
+        """``batch_size`` transitions drawn uniformly with replacement (stacks rebuilt from the frames)."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         offsets = rng.integers(0, self.size, size=batch_size)
@@ -460,5 +462,6 @@ class FrameStackReplay:
         indices = (tail + offsets) % self.capacity
         slots = self.frame_ids[indices] % self.frame_capacity
         stacks = self.frames[slots]  # (B, 2k, *frame_shape)
-        return {"obs": stacks[:, : self.k], "actions": self.actions[indices], "rewards": self.rewards[indices],
+        return {"obs": stacks[:, : self.k], "actions": self.actions[indices],
+                "rewards": self.rewards[indices],
                 "next_obs": stacks[:, self.k :], "terminated": self.terminated[indices], "indices": indices}

@@ -284,7 +284,8 @@ class DQN(Agent):
         try:
             out_shape = self.online.predict(np.zeros((1, *self.obs_shape), self.obs_dtype)).shape
         except ValueError as error:
-            raise ValueError(f"DQN: the network does not take observations of shape {self.obs_shape}: "
+            what = f"shape {self.obs_shape}" if isinstance(self.obs_dim, tuple) else f"size {self.obs_dim}"
+            raise ValueError(f"DQN: the network does not take observations of {what}: "
                              f"{error}") from None
         if out_shape != (1, self.n_actions):
             raise ValueError(f"DQN: the network outputs {out_shape[1:]} values, expected "
@@ -309,11 +310,13 @@ class DQN(Agent):
         if self.replay_kind == "collision":
             if self.n_step != 1:
                 raise ValueError("DQN: collision replay supports n_step=1 only")
-            return CollisionReplay(self.buffer_size, self.obs_shape, gamma=self.gamma, obs_dtype=self.obs_dtype,
-                                   **kwargs)
+            return CollisionReplay(self.buffer_size, self.obs_shape, gamma=self.gamma,
+                                   obs_dtype=self.obs_dtype, **kwargs)
         if self.replay_kind == "frames" and len(self.obs_shape) < 2:
-            raise ValueError(f"DQN: replay='frames' needs stacked observations (k, ...), got shape {self.obs_shape}")
-        cls = {"prioritized": PrioritizedReplay, "frames": FrameStackReplay}.get(self.replay_kind, ReplayBuffer)
+            raise ValueError(f"DQN: replay='frames' needs stacked observations (k, ...), "
+                             f"got shape {self.obs_shape}")
+        kinds = {"prioritized": PrioritizedReplay, "frames": FrameStackReplay}
+        cls = kinds.get(self.replay_kind, ReplayBuffer)
         return cls(self.buffer_size, self.obs_shape, n_step=self.n_step, gamma=self.gamma,
                    obs_dtype=self.obs_dtype, **kwargs)
 

@@ -6,6 +6,7 @@ Nothing here needs torch; tests compare against it where it is installed.
 from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.conv2d import Conv2d, MaxPool2d
 from rlnav_edu.nn.gradcheck import grad_check, numerical_gradient, relative_error
+from rlnav_edu.nn.image import ImageQNet
 from rlnav_edu.nn.layers import (
     Conv1d,
     DuelingHead,
@@ -21,7 +22,6 @@ from rlnav_edu.nn.layers import (
     relu_forward,
 )
 from rlnav_edu.nn.losses import LOSSES, huber_loss, mse_loss
-from rlnav_edu.nn.image import ImageQNet
 from rlnav_edu.nn.network import MLP, Network, Sequential, TwoStreamNet, build_network
 from rlnav_edu.nn.optim import SGD, Adam, Optimizer, RMSProp, StepLR, clip_grad_norm, flush_subnormals
 

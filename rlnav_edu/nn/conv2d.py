@@ -275,7 +275,8 @@ class MaxPool2d(Layer):
         height, width = x.shape[1:3] if self.channels_last else x.shape[2:]
         out_hw = self.output_shape(height, width)
         if min(out_hw) < 1:
-            raise ValueError(f"MaxPool2d input {(height, width)} is smaller than the kernel {self.kernel_size}")
+            raise ValueError(f"MaxPool2d input {(height, width)} is smaller than the kernel "
+                             f"{self.kernel_size}")
         best = first = None
         for k, (_, _, rows, cols) in enumerate(_offset_slices(self.kernel_size, self.stride, out_hw)):
             window = x[self._index(rows, cols)]

@@ -14,7 +14,7 @@ way after just 57 training epochs" while the DQN "is not able" to, with a fall p
   plain target + Table II (max pooling, one FC layer), the convolutions scaled to 24 x 32
   frames (:data:`NETWORK`); every other setting is shared (:data:`AGENT`);
 * each (setting, seed) run trains for at most :attr:`S3Config.steps` environment steps (8k on
-  the oval, 12k on the S-curves), stopping early after two consecutive perfect scored checks.
+  the oval, 10k on the S-curves), stopping early after two consecutive perfect scored checks.
   After every
   training episode past the warm-up a greedy *check* drives from fixed check starts (both
   directions); ``episodes_to_learn`` is the first episode, counted after the warm-up, after
@@ -105,7 +105,7 @@ class S3Config:
         The image network's config without ``in_shape``, ``n_actions``, ``pool``, ``dueling``.
     """
 
-    steps: dict = field(default_factory=lambda: {"oval": 8_000, "s-curves": 12_000})
+    steps: dict = field(default_factory=lambda: {"oval": 8_000, "s-curves": 10_000})
     check_every: int = 5
     stop_after_perfect: int | None = 2
     check_starts: int = 6
@@ -132,7 +132,8 @@ def make_agent(setting: str, seed: int, config: S3Config = FULL) -> DQN:
     in_shape = [frames, *config.image_shape]
     network = {**config.network, "in_shape": in_shape, "n_actions": 4, "dueling": dueling,
                "pool": None if dueling else 2}
-    return DQN(tuple(in_shape), 4, double=dueling, dueling=dueling, network=network, seed=seed, **config.agent)
+    return DQN(tuple(in_shape), 4, double=dueling, dueling=dueling, network=network, seed=seed,
+               **config.agent)
 
 
 def make_env(setting: str, config: S3Config = FULL) -> FrameStackObservation:
@@ -143,7 +144,8 @@ def make_env(setting: str, config: S3Config = FULL) -> FrameStackObservation:
     return FrameStackObservation(world, frames)
 
 
-def evaluate_policy(agent: DQN, envs: list, starts: list[dict], stop_at_failure: bool = False) -> pd.DataFrame:
+def evaluate_policy(agent: DQN, envs: list, starts: list[dict],
+                    stop_at_failure: bool = False) -> pd.DataFrame:
     """Greedy episodes of ``agent`` from fixed ``starts``, all envs stepped in lockstep.
 
     One batched forward pass a step for every unfinished episode. With ``stop_at_failure``
@@ -255,7 +257,8 @@ def _train_run(setting: str, seed: int, config: S3Config) -> dict:
                        "success", "fell", "length", "progress", "lateral_error_m"]]
     return {"setting": setting, "seed": seed, "results": results, "episodes": episodes, "checks": checks,
             "episodes_to_learn": learned_episode, "steps_to_learn": learned_steps,
-            "warmup_episodes": warmup_episodes, "train_s": train_s, "run_s": time.perf_counter() - run_started,
+            "warmup_episodes": warmup_episodes, "train_s": train_s,
+            "run_s": time.perf_counter() - run_started,
             "best_episode": best[2], "best_check": best[0]}
 
 
@@ -356,8 +359,9 @@ def paired_differences(runs) -> pd.DataFrame:
 
 
 def _runs_table(runs) -> pd.DataFrame:
-    return pd.DataFrame([{k: r[k] for k in ("setting", "seed", "episodes_to_learn", "steps_to_learn",
-                                            "warmup_episodes", "best_episode", "best_check", "train_s", "run_s")}
+    keys = ("setting", "seed", "episodes_to_learn", "steps_to_learn", "warmup_episodes", "best_episode",
+            "best_check", "train_s", "run_s")
+    return pd.DataFrame([{k: r[k] for k in keys}
                          | {"lap_success": _lap_success(r), "lateral_error_m": _lateral(r)} for r in runs])
 
 

@@ -269,7 +269,8 @@ class LineTrackWorld(gym.Env):
         return -1.0
 
     def _info(self) -> dict:
-        return {"pose": self.pose.copy(), "lateral_offset": float(self.lateral), "progress": float(self.progress),
+        return {"pose": self.pose.copy(), "lateral_offset": float(self.lateral),
+                "progress": float(self.progress),
                 "s": float(self.s), "is_success": bool(self.progress >= self.track.length),
                 "collision": bool(abs(self.lateral) > self.lateral_limit), "steps": self.steps}
 
@@ -346,8 +347,8 @@ def render_floor(env: LineTrackWorld, pixels_per_m: float = 100.0) -> np.ndarray
     lo, hi = env.track.extent
     pad = 0.3
     x0, y0 = lo[0] - pad, lo[1] - pad
-    width = int(math.ceil((hi[0] - lo[0] + 2 * pad) * pixels_per_m))
-    height = int(math.ceil((hi[1] - lo[1] + 2 * pad) * pixels_per_m))
+    width = math.ceil((hi[0] - lo[0] + 2 * pad) * pixels_per_m)
+    height = math.ceil((hi[1] - lo[1] + 2 * pad) * pixels_per_m)
     xs = x0 + (np.arange(width) + 0.5) / pixels_per_m
     ys = y0 + (height - np.arange(height) - 0.5) / pixels_per_m  # row 0 at the top
     image = np.full((height, width, 3), 40, dtype=np.uint8)
@@ -355,7 +356,7 @@ def render_floor(env: LineTrackWorld, pixels_per_m: float = 100.0) -> np.ndarray
     X, Y = xs[None, :], ys[:, None]
 
     def to_pixel(px, py):
-        return int((height - (py - y0) * pixels_per_m)), int((px - x0) * pixels_per_m)
+        return int(height - (py - y0) * pixels_per_m), int((px - x0) * pixels_per_m)
 
     for px, py in env.trail:
         row, col = to_pixel(px, py)

@@ -208,7 +208,8 @@ class Track:
             turn = abs(math.remainder(h - nxt.heading, 2.0 * math.pi))
             if gap > 1e-9 or turn > 1e-9:
                 raise ValueError(f"Track {name!r}: segment {k} ends {gap:.3g} m / {turn:.3g} rad away "
-                                 f"from segment {(k + 1) % len(self.segments)}'s start (not closed and smooth)")
+                                 f"from segment {(k + 1) % len(self.segments)}'s start "
+                                 "(not closed and smooth)")
         self.length = self.segments[-1].s0 + self.segments[-1].length
         self.starts = np.array([seg.s0 for seg in self.segments])
         for k, seg in enumerate(self.segments):
