@@ -68,7 +68,8 @@ all. S3 stacks the last four frames (`gymnasium.wrappers.FrameStackObservation`)
 consecutive stacks while driving straight into the dashed stretch: the line's last sighting
 survives in the older frames while the newest is blank."""),
     ("code", r"""env = s3.make_env("s-curves-d3qn")          # 24 x 32 frames, 4 stacked
-obs, _ = env.reset(seed=0, options={"s": dashed.s0 - 0.02, "direction": 1, "offset": 0.0, "heading_error": 0.0})
+start = {"s": dashed.s0 - 0.02, "direction": 1, "offset": 0.0, "heading_error": 0.0}
+obs, _ = env.reset(seed=0, options=start)
 fig, axes = plt.subplots(3, 4, figsize=(8, 4.6))
 for row in range(3):
     for k in range(4):
@@ -91,7 +92,8 @@ a dueling head needs one advantage per action, so ours has 4. Convolutions are n
 (`rlnav_edu.nn.Conv2d`, checked by central differences and against torch)."""),
     ("code", r"""for setting in ("oval-d3qn", "oval-dqn"):
     agent = s3.make_agent(setting, seed=0)
-    print(f"{setting}: {agent.algo}, {agent.online.n_params:,} parameters, features {agent.online.feature_shape}")
+    print(f"{setting}: {agent.algo}, {agent.online.n_params:,} parameters, "
+          f"features {agent.online.feature_shape}")
     for layer in agent.online.layers:
         if layer.param_names:
             print("   ", type(layer).__name__, [tuple(p.shape) for p in layer.params])"""),
@@ -126,11 +128,13 @@ for f in range(16):
     for k in range(4):
         axes[k, f].imshow(weights[f, k], cmap="RdBu_r", vmin=-abs(weights).max(), vmax=abs(weights).max())
         axes[k, f].axis("off")
-fig.suptitle("first-layer filters: one column per filter, one row per frame of the stack (oldest on top)", fontsize=9)"""),
+fig.suptitle("first-layer filters: one column per filter, one row per frame of the stack (oldest on top)",
+             fontsize=9)"""),
     ("markdown", r"""### S3.4 The full run (committed in `docs/papers/s3/`)
 
 `rlnav-edu reproduce s3 --out docs/papers/s3 --workers 2`: six settings x 5 paired seeds, at
-most 8k (oval) / 10k (S-curves) environment steps each, stopping after two consecutive perfect checks. The oval with the fair penalty (−10 for both), the oval with S3's own
+most 8k (oval) / 10k (S-curves) environment steps each, stopping after two consecutive perfect
+checks. The oval with the fair penalty (−10 for both), the oval with S3's own
 −1 for the DQN, the S-curves with D3QN and DQN, and the S-curves without the frame stack.
 `episodes_to_learn` counts training episodes after the 1k-step warm-up until a greedy check
 from 6 fixed starts (both directions) completes every lap; `lap_success` scores the best
@@ -152,7 +156,8 @@ if (folder / "summary.csv").is_file():
         s3.plot_learning_curves(curves, [s for s in s3.SETTINGS if s3.SETTINGS[s][0] == track], ax=ax)
         ax.set_title(track)
 else:
-    print("no committed full run here: `rlnav-edu reproduce s3 --out docs/papers/s3 --workers 2` writes it")"""),
+    print("no committed full run here: "
+          "`rlnav-edu reproduce s3 --out docs/papers/s3 --workers 2` writes it")"""),
 ]
 
 

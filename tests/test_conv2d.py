@@ -98,8 +98,8 @@ def test_maxpool_ties_go_to_the_first_maximum_in_row_major_order():
 
 @pytest.mark.parametrize("dueling", [False, True])
 def test_image_net_gradients(dueling):
-    net = ImageQNet((2, 9, 10), 3, channels=(3, 4), kernels=(3, 2), strides=(2, 1), pool=None if dueling else 2,
-                    hidden=5, dueling=dueling, scale=0.5, seed=0, dtype=F64)
+    net = ImageQNet((2, 9, 10), 3, channels=(3, 4), kernels=(3, 2), strides=(2, 1),
+                    pool=None if dueling else 2, hidden=5, dueling=dueling, scale=0.5, seed=0, dtype=F64)
     x = np.random.default_rng(1).standard_normal((3, 2, 9, 10))
     _assert_grads_ok(grad_check(net, x, rng=2))
 
@@ -112,7 +112,8 @@ def test_image_net_takes_uint8_frames_and_one_stack():
     assert q.shape == (5, 4) and q.dtype == np.float32
     np.testing.assert_allclose(net.predict(frames[2]), q[2], rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(net.forward(frames), q, rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(net.predict(frames.astype(np.float32) / 255.0 * 255.0), q, rtol=1e-5, atol=1e-6)
+    as_floats = frames.astype(np.float32)
+    np.testing.assert_allclose(net.predict(as_floats), q, rtol=1e-5, atol=1e-6)
     twin = build_network(net.config)
     assert twin.config == net.config and twin.n_params == net.n_params
     with pytest.raises(ValueError, match="expects input"):
@@ -174,8 +175,8 @@ def torch_image_net(net: ImageQNet):
     body = []
     for layer in net.conv_layers:
         if isinstance(layer, Conv2d):
-            conv = nn.Conv2d(layer.in_channels, layer.out_channels, layer.kernel_size, layer.stride, layer.padding,
-                             dtype=torch.float64)
+            conv = nn.Conv2d(layer.in_channels, layer.out_channels, layer.kernel_size, layer.stride,
+                             layer.padding, dtype=torch.float64)
             with torch.no_grad():
                 conv.weight.copy_(torch.as_tensor(layer.W))
                 conv.bias.copy_(torch.as_tensor(layer.b))

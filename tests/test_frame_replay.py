@@ -53,7 +53,8 @@ def test_samples_equal_a_plain_buffer_fed_the_same_steps(frames):
 
 def test_non_stacked_observations_are_stored_whole_and_exactly():
     rng = np.random.default_rng(3)
-    stored, plain = FrameStackReplay(50, (3, 2, 2), frame_capacity=60), ReplayBuffer(50, (3, 2, 2), obs_dtype=np.uint8)
+    stored = FrameStackReplay(50, (3, 2, 2), frame_capacity=60)
+    plain = ReplayBuffer(50, (3, 2, 2), obs_dtype=np.uint8)
     for _ in range(120):  # unrelated random observations: nothing can be shared
         obs, next_obs = rng.integers(0, 4, (2, 3, 2, 2)).astype(np.uint8)
         step = (obs, int(rng.integers(4)), float(rng.standard_normal()), next_obs, bool(rng.random() < 0.1))

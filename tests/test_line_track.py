@@ -168,22 +168,9 @@ def test_leaving_the_line_terminates_with_the_fall_penalty():
     assert terminated and not truncated and reward == -7.0 and info["collision"] and not info["is_success"]
 
 
-def straight_along(env):
-    """Greedy controller on the true pose: steer for the line point 0.15 m ahead (pure pursuit)."""
-    x, y, theta = env.pose
-    s_here, _, _ = env.track.project(x, y)
-    tx, ty, _ = env.track.point(s_here + env.direction * 0.15)
-    bearing = math.remainder(math.atan2(ty - y, tx - x) - theta, 2 * math.pi)
-    if bearing > 0.08:
-        return 0
-    if bearing < -0.08:
-        return 1
-    return 2
-
-
 def proportional(env, info):
     """Proportional control on the true lateral offset and heading error to the line."""
-    x, y, theta = env.pose
+    theta = env.pose[2]
     heading = env.track.point(info["s"])[2] + (0.0 if env.direction == 1 else math.pi)
     offset = info["lateral_offset"] * env.direction  # left of the direction of travel
     error = math.remainder(theta - heading, 2 * math.pi)
@@ -197,7 +184,7 @@ def test_a_proportional_controller_laps_from_every_evaluation_start(track):
     for start in line_track_starts(20, seed=5_001, track=track):
         _, info = env.reset(seed=0, options=start)
         for _ in range(env.max_steps):
-            _, reward, terminated, truncated, info = env.step(proportional(env, info))
+            _, _, terminated, truncated, info = env.step(proportional(env, info))
             if terminated or truncated:
                 break
         assert info["is_success"] and truncated and not terminated, (start, info)
@@ -239,7 +226,8 @@ def test_frame_stacked_form_passes_check_env():
     env = FrameStackObservation(LineTrackWorld(image_shape=(24, 32)), 4)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        warnings.filterwarnings("ignore", message=".*different from the unwrapped")  # checking the wrapper is the point
+        # checking the wrapper is the point
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped")
         check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (4, 24, 32) and obs.dtype == np.uint8

@@ -35,8 +35,8 @@ FILES = {"results.csv", "summary.csv", "summary.json", "runs.csv", "curves.csv",
 def test_registered_with_the_contract_settings():
     assert SYSTEMS["s3"] == "s3_line_tracking"
     assert get_system("s3").run is run
-    assert list(SETTINGS) == ["oval-d3qn", "oval-dqn", "oval-dqn-paper-penalty", "s-curves-d3qn", "s-curves-dqn",
-                              "s-curves-d3qn-1frame"]
+    assert list(SETTINGS) == ["oval-d3qn", "oval-dqn", "oval-dqn-paper-penalty", "s-curves-d3qn",
+                              "s-curves-dqn", "s-curves-d3qn-1frame"]
     assert SETTINGS["oval-d3qn"][2] == SETTINGS["oval-dqn"][2] == -10.0  # the fair comparison
     assert SETTINGS["oval-dqn-paper-penalty"][2] == -1.0  # S3's own setting
 
@@ -69,7 +69,8 @@ def test_reproduce_s3_quick_end_to_end(tmp_path):
 
 
 def _tiny():
-    return with_budget(QUICK, steps={"oval": 400, "s-curves": 400}, check_every=2, check_starts=2, eval_starts=2,
+    return with_budget(QUICK, steps={"oval": 400, "s-curves": 400}, check_every=2, check_starts=2,
+                       eval_starts=2,
                        agent={**QUICK.agent, "learning_starts": 150, "epsilon": (1.0, 0.1, 300)})
 
 

@@ -98,8 +98,9 @@ class TorchImageDQN:
             n_features = agent.online.n_features
             hidden = config["hidden"]
             if config["dueling"]:
-                return Dueling(body, nn.Sequential(nn.Linear(n_features, hidden), nn.ReLU(), nn.Linear(hidden, 1)),
-                                nn.Sequential(nn.Linear(n_features, hidden), nn.ReLU(), nn.Linear(hidden, 4)))
+                value = nn.Sequential(nn.Linear(n_features, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+                advantage = nn.Sequential(nn.Linear(n_features, hidden), nn.ReLU(), nn.Linear(hidden, 4))
+                return Dueling(body, value, advantage)
             return nn.Sequential(body, nn.Linear(n_features, hidden), nn.ReLU(), nn.Linear(hidden, 4))
 
         torch.manual_seed(0)
@@ -147,8 +148,8 @@ def test_update_numpy(benchmark, single_thread, setting):
     batch = _batch(agent)
     assert np.isfinite(benchmark(agent.update, batch)["loss"])
     reference, torch_batch = TorchImageDQN(torch, agent), _torch_batch(torch, batch)
-    _report(benchmark, f"s3 update {setting}", lambda: agent.update(batch), lambda: reference.update(torch_batch),
-            calls=10, blocks=9)
+    _report(benchmark, f"s3 update {setting}", lambda: agent.update(batch),
+            lambda: reference.update(torch_batch), calls=10, blocks=9)
 
 
 @pytest.mark.parametrize("setting", SETTINGS)
