@@ -147,18 +147,45 @@ folder = Path(rlnav_edu.__file__).resolve().parents[1] / "docs" / "papers" / "s3
 if (folder / "summary.csv").is_file():
     summary = pd.read_csv(folder / "summary.csv")
     table = summary.pivot(index="setting", columns="metric", values="ours").loc[list(s3.SETTINGS)]
-    print(table[["lap_success", "episodes_to_learn", "lateral_error_m", "train_s"]].round(3))
+    print(table[["lap_success", "episodes_to_learn", "lateral_error_m", "train_s"]].round(3).to_string())
     print()
     print(pd.read_csv(folder / "paired_differences.csv").round(3).to_string(index=False))
-    curves = pd.read_csv(folder / "curves.csv")
+    checks = pd.read_csv(folder / "checks.csv")
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True)
     for ax, track in zip(axes, ("oval", "s-curves")):
-        s3.plot_learning_curves(curves, [s for s in s3.SETTINGS if s3.SETTINGS[s][0] == track], ax=ax)
-        ax.set_title(track)
+        for setting in [s for s in s3.SETTINGS if s3.SETTINGS[s][0] == track]:
+            mine = checks[(checks.setting == setting) & (checks.episode_after_warmup % 5 == 0)]
+            binned = mine.assign(k=mine.steps // 1000 * 1000 + 500)
+            per_bin = binned.groupby(["k", "seed"]).check_success.mean()
+            curve = per_bin.groupby("k").agg(["mean", "min", "max"])
+            ax.plot(curve.index, curve["mean"], label=setting)
+            ax.fill_between(curve.index, curve["min"], curve["max"], alpha=0.15)
+        ax.set_title(f"{track}: greedy check laps (mean and range over seeds)", fontsize=9)
+        ax.set_xlabel("environment steps")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("check laps completed")
 else:
     print("no committed full run here: "
           "`rlnav-edu reproduce s3 --out docs/papers/s3 --workers 2` writes it")"""),
 ]
+
+
+CELLS.append(("markdown", r"""### S3.5 What we measured
+
+* **Targets met.** `oval-d3qn` completes 0.98 [0.92, 1.00] of the held-out laps after
+  **81 [74, 88] episodes** past the warm-up (S3: 57; the warm-up is 85–99 random episodes,
+  1k steps); `s-curves-d3qn` completes 0.90 [0.78, 1.00].
+* **"DQN fails" does not survive a fair penalty on the oval**: with −10 for both, D3QN minus DQN
+  is 0.00 [−0.09, 0.09] in lap success and −13 [−31, 4] episodes to learn; with S3's −1 the DQN
+  learns as well (1.00). The dense centring reward makes the oval nearly a one-step problem.
+* **On the S-curves the D3QN is more reliable**: +0.22 [0.02, 0.42] lap success, −0.76 [−1.44,
+  −0.07] cm lateral error, and no difference in learning speed (−6 [−47, 35] episodes).
+* **The frame stack did not help**: one frame completes 0.96 [0.89, 1.00] (4 minus 1 frame:
+  −0.06 [−0.24, 0.12]). Every held-out failure on the S-curves is on the dashed stretch, where a
+  4-frame stack (20 cm of slow travel) is as blank as one frame in mid-gap (35 cm).
+
+Try: longer stacks (`SETTINGS` with 8 frames), gaps on a tight bend, `sway=0.05` for a
+gait-like wobble, or γ = 0 (the probe in the issue found it learns the oval as fast)."""))
 
 
 def main() -> None:

@@ -314,7 +314,9 @@ class LineTrackWorld(gym.Env):
         return self.camera(), self._info()
 
     def step(self, action):
-        if not self.action_space.contains(action):
+        valid = (isinstance(action, int | np.integer) and not isinstance(action, bool)
+                 and 0 <= action < self.action_space.n)
+        if not valid and not self.action_space.contains(action):
             raise ValueError(f"LineTrackWorld.step: action must be in 0..{self.action_space.n - 1}, "
                              f"got {action!r}")
         v, omega = self.commands[int(action)]

@@ -146,9 +146,12 @@ class Segment:
         """
         c, s = math.cos(self.heading), math.sin(self.heading)
         if self.curvature == 0:
-            along = np.add.outer(c * (ax - self.x) + s * (ay - self.y), c * bx + s * by)
             lateral = np.add.outer(c * (ay - self.y) - s * (ax - self.x), c * by - s * bx)
-            mask = (along >= 0.0) & (along <= self.length) & (np.abs(lateral) <= half_width)
+            beside = np.abs(lateral) <= half_width
+            if not beside.any():
+                return beside
+            along = np.add.outer(c * (ax - self.x) + s * (ay - self.y), c * bx + s * by)
+            mask = (along >= 0.0) & (along <= self.length) & beside
             if self.dashes is not None and mask.any():
                 on, off = self.dashes
                 mask &= np.mod(along, on + off) < on
