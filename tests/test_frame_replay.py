@@ -127,3 +127,6 @@ def test_flat_dqn_config_is_unchanged():
     assert agent.replay.obs.dtype == np.float32
     with pytest.raises(ValueError, match="frames"):
         DQN(4, 2, hidden=(8,), replay="frames")
+    with pytest.raises(ValueError, match="need a network config"):
+        DQN((4, 6, 8), 2)
+    assert DQN((4,), 2, hidden=(8,), seed=0).online.sizes == (4, 8, 2)

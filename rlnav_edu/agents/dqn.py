@@ -276,7 +276,10 @@ class DQN(Agent):
 
         master = np.random.default_rng(seed)
         if network is None:
-            sizes = [self.obs_dim, *self.hidden, self.n_actions]
+            if len(self.obs_shape) != 1:
+                raise ValueError(f"DQN: observations of shape {self.obs_shape} need a network config "
+                                 "(e.g. {'type': 'image', ...}); the default MLP takes flat vectors")
+            sizes = [self.obs_shape[0], *self.hidden, self.n_actions]
             network = {"type": "mlp", "sizes": sizes, "dueling": self.dueling, **DEFAULT_INIT}
         self.online = build_network(network, seed=master.integers(2**63))
         self.obs_dtype = self.online.dtype if obs_dtype is None else np.dtype(obs_dtype)
