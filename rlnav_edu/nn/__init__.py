@@ -4,7 +4,9 @@ Nothing here needs torch; tests compare against it where it is installed.
 """
 
 from rlnav_edu.nn.blas import BlasThreadLimit
+from rlnav_edu.nn.conv2d import Conv2d, MaxPool2d
 from rlnav_edu.nn.gradcheck import grad_check, numerical_gradient, relative_error
+from rlnav_edu.nn.image import ImageQNet
 from rlnav_edu.nn.layers import (
     Conv1d,
     DuelingHead,
@@ -30,10 +32,13 @@ __all__ = [
     "Adam",
     "BlasThreadLimit",
     "Conv1d",
+    "Conv2d",
     "DuelingHead",
     "Flatten",
+    "ImageQNet",
     "Layer",
     "Linear",
+    "MaxPool2d",
     "Network",
     "Optimizer",
     "RMSProp",
