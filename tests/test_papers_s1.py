@@ -104,15 +104,8 @@ def test_config_errors_are_explained():
 
 @pytest.mark.slow
 def test_quick_reproduction_runs_end_to_end_and_writes_every_file(tmp_path):
-    config = s1.with_budget(
-        s1.QUICK,
-        steps=1_200,
-        paper_net_steps=120,
-        check_every=600,
-        check_from=600,
-        agent={**s1.AGENT, "learning_starts": 300, "epsilon": (1.0, 0.05, 800)},
-    )
-    report = s1.run(config=config)
+    config = s1.QUICK  # what `rlnav-edu reproduce s1 --quick` runs
+    report = s1.run(quick=True)
     assert list(report.summary.columns) == SUMMARY_COLUMNS
     settings = set(report.summary["setting"])
     assert {"collision-replay", "uniform-replay", "paper-net", "collision-minus-uniform"} <= settings

@@ -359,8 +359,8 @@ class DQN(Agent):
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         r"""One gradient step on a minibatch; returns ``{"loss", "q_mean"}``.
 
-        ``batch`` holds ``obs`` (B, *obs_shape), ``actions`` (B,), ``rewards`` (B,),
-        ``next_obs`` (B, *obs_shape), ``terminated`` (B,) and optionally ``discount``
+        ``batch`` holds ``obs`` ``(B, *obs_shape)``, ``actions`` (B,), ``rewards`` (B,),
+        ``next_obs`` ``(B, *obs_shape)``, ``terminated`` (B,) and optionally ``discount``
         (n-step :math:`\gamma^k`) and ``weights`` (importance sampling). The loss
         is :math:`\frac1B\sum_i w_i\,\ell(Q_\theta(s_i, a_i) - y_i)` with :math:`y_i` from
         :func:`double_dqn_target` (or :func:`dqn_target`), held constant.

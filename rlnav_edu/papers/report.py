@@ -34,9 +34,11 @@ TABLE_END = "<!-- papers-table:end -->"
 
 
 def resolve_seeds(seeds, default: int, system: str) -> list[int]:
-    """The seeds of a reproduction: ``None`` means ``0 .. default-1``, a count ``n`` means
-    ``0 .. n-1``, a list is taken as it is (distinct integers); anything else is a ValueError
-    that names ``system``."""
+    """The seeds of a reproduction, from ``None``, a count or a list.
+
+    ``None`` means ``range(default)``, a count ``n`` means ``range(n)``, a list is taken as
+    it is (distinct integers); anything else is a ValueError that names ``system``.
+    """
     if seeds is None:
         return list(range(default))
     if isinstance(seeds, int | np.integer) and not isinstance(seeds, bool):
@@ -50,8 +52,11 @@ def resolve_seeds(seeds, default: int, system: str) -> list[int]:
 
 
 def progress_bar(total: int, enabled: bool | None, system: str):
-    """A tqdm bar over a reproduction's ``total`` runs on stderr, or None (``enabled=None``:
-    only when stderr is a terminal); :func:`rlnav_edu.experiments`'s bar, labelled."""
+    """A tqdm bar over a reproduction's ``total`` runs on stderr, or None.
+
+    ``enabled=None``: only when stderr is a terminal (the bar of :mod:`rlnav_edu.experiments`,
+    labelled with ``system``).
+    """
     from rlnav_edu.experiments import _progress
 
     return _progress(total, f"{system} runs", enabled)
