@@ -37,9 +37,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from rlnav_edu.experiments import learning_episode
 from rlnav_edu.nn import TwoStreamNet
 from rlnav_edu.papers import s1_greenhouse as s1
-from rlnav_edu.plotting import plot_map, plot_trajectory
+from rlnav_edu.plotting import plot_trajectory
 from rlnav_edu.worlds.greenhouse import Greenhouse
 
 house = Greenhouse()
@@ -130,14 +131,7 @@ no_learning = s1.with_budget(s1.QUICK, agent={**s1.AGENT, "learning_starts": 10*
 agent = s1.make_agent("collision-replay", 0, no_learning)
 house.reset(seed=1)
 while len(agent.replay.collisions) < 32:
-    obs, _ = house.reset()
-    action = agent.start(obs)
-    while True:
-        obs, reward, terminated, truncated, info = house.step(action)
-        if terminated or truncated:
-            agent.end(reward, obs, terminated)
-            break
-        action = agent.step(reward, obs)
+    learning_episode(agent, house)
 batch = agent.replay.sample(64, np.random.default_rng(0))
 share = len(agent.replay.collisions) / len(agent.replay)
 print(f"stored: {len(agent.replay.regular)} regular, {len(agent.replay.collisions)} collisions "

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rlnav_edu.experiments import learning_episode
 from rlnav_edu.papers import SUMMARY_COLUMNS, get_system
 from rlnav_edu.papers import s1_greenhouse as s1
 from rlnav_edu.worlds.greenhouse import Greenhouse
@@ -44,14 +45,7 @@ def test_collision_minibatches_hold_exactly_32_collisions_once_32_are_stored():
     )
     env.reset(seed=0)
     while len(agent.replay.collisions) < 32:
-        obs, _ = env.reset()
-        action = agent.start(obs)
-        while True:
-            obs, reward, terminated, truncated, _info = env.step(action)
-            if terminated or truncated:
-                agent.end(reward, obs, terminated)
-                break
-            action = agent.step(reward, obs)
+        learning_episode(agent, env)
     rng = np.random.default_rng(0)
     for _ in range(10):
         batch = agent.replay.sample(64, rng)

@@ -40,7 +40,7 @@ from gymnasium.wrappers import FrameStackObservation
 
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.nn.blas import BlasThreadLimit
-from rlnav_edu.papers.report import Report, summary_row
+from rlnav_edu.papers.report import Report, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.line_track import LineTrackWorld, line_track_starts
 
@@ -263,16 +263,7 @@ def _train_run(setting: str, seed: int, config: S3Config) -> dict:
 
 
 def _seed_list(seeds, config: S3Config) -> list[int]:
-    if seeds is None:
-        return list(range(config.seeds))
-    if isinstance(seeds, int | np.integer) and not isinstance(seeds, bool):
-        if seeds < 1:
-            raise ValueError(f"s3: seeds must be a positive count or a list of seeds, got {seeds}")
-        return list(range(int(seeds)))
-    seed_list = [int(s) for s in seeds]
-    if not seed_list or len(set(seed_list)) != len(seed_list):
-        raise ValueError(f"s3: seeds must be a non-empty list of distinct integers, got {seeds!r}")
-    return seed_list
+    return resolve_seeds(seeds, config.seeds, SYSTEM)
 
 
 def run(*, quick: bool = False, seeds=None, executor=None, config: S3Config | None = None) -> Report:
@@ -293,11 +284,8 @@ def run(*, quick: bool = False, seeds=None, executor=None, config: S3Config | No
     config = config or (QUICK if quick else FULL)
     seed_list = _seed_list(seeds, config)
     jobs = [(setting, seed) for setting in SETTINGS for seed in seed_list]
-    if executor is None:
-        runs = [train_run(setting, seed, config) for setting, seed in jobs]
-    else:
-        futures = [executor.submit(train_run, setting, seed, config) for setting, seed in jobs]
-        runs = [future.result() for future in futures]
+    outputs = run_jobs(train_run, jobs, config, executor=executor)
+    runs = [outputs[job] for job in jobs]
     results = pd.concat([r["results"] for r in runs], ignore_index=True)
     summary = pd.DataFrame(_summary_rows(runs, config))
     tables = {"runs": _runs_table(runs), "curves": _curves_table(runs), "checks": _checks_table(runs),

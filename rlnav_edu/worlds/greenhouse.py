@@ -22,7 +22,7 @@ from rlnav_edu import collision
 from rlnav_edu.kinematics import A4WD1, wrap_angle_float
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap, load_map
-from rlnav_edu.planning import descent_steps, distance_field
+from rlnav_edu.planning import _blocked_cells, descent_steps, distance_field
 from rlnav_edu.worlds._checks import positive
 from rlnav_edu.worlds.nav import ACTION_SETS, NavReward, NavWorld
 
@@ -155,8 +155,6 @@ def snap_table(grid_map: OccupancyMap, radius: float) -> np.ndarray:
     table = grid_map._cache.get(key)
     if table is not None:
         return table
-    from rlnav_edu.planning import _blocked_cells
-
     free = ~_blocked_cells(grid_map, radius)
     n_rows, n_cols = grid_map.shape
     reach = 3
@@ -452,8 +450,6 @@ class Greenhouse(NavWorld):
         x0, y0 = self.map.origin
         self._grid = (float(x0), float(y0), float(self.map.resolution), *self.map.shape)
         self._clearance = clearance_table(self.map)
-        from rlnav_edu.planning import _blocked_cells
-
         free_cells = np.flatnonzero(~_blocked_cells(self.map, self.plan_radius).ravel())
         if free_cells.size == 0:
             raise ValueError(
@@ -517,25 +513,31 @@ class Greenhouse(NavWorld):
         self._local_y = np.where(reached, y, math.nan).tolist()
         self._field_list = self._field.ravel().tolist()
 
+    def _start_cells(self) -> np.ndarray:
+        """Flat indices of the cells at least ``min_path_distance`` from this episode's goal by path."""
+        flat = self._field.ravel()
+        return np.flatnonzero(np.isfinite(flat) & (flat >= self.min_path_distance))
+
+    def _pose_at(self, cell: int, heading: float) -> np.ndarray:
+        x, y = self.map.cell_to_world(*divmod(cell, self.map.n_cols))
+        return np.array([x, y, heading])
+
     def _draw_pair(self, avoid: bool = True):
         """A goal cell centre, then a start cell centre >= min_path_distance away by path (cell indices
         drawn from ``self.np_random``); with ``avoid``, never a held-out pair's cells."""
         rng = self.np_random
-        flat_field = None
         for _ in range(1000):
             goal_cell = int(self._free_cells[rng.integers(self._free_cells.size)])
             goal = np.array(self.map.cell_to_world(*divmod(goal_cell, self.map.n_cols)), dtype=float)
             self._prepare_goal(goal)
-            flat_field = self._field.ravel()
-            candidates = np.flatnonzero(np.isfinite(flat_field) & (flat_field >= self.min_path_distance))
+            candidates = self._start_cells()
             if candidates.size == 0:
                 continue
             start_cell = int(candidates[rng.integers(candidates.size)])
             heading = float(rng.uniform(-math.pi, math.pi))
             if avoid and (start_cell, goal_cell) in self._eval_cells:
                 continue
-            x, y = self.map.cell_to_world(*divmod(start_cell, self.map.n_cols))
-            return np.array([x, y, heading]), goal
+            return self._pose_at(start_cell, heading), goal
         raise ValueError(
             f"Greenhouse: could not draw a start {self.min_path_distance} m or more from a goal "
             f"by path on map {self.map.name!r}; lower min_path_distance"
@@ -567,16 +569,14 @@ class Greenhouse(NavWorld):
             goal = self._checked_goal(goal)
             self._prepare_goal(goal)
             if start is None:
-                flat = self._field.ravel()
-                candidates = np.flatnonzero(np.isfinite(flat) & (flat >= self.min_path_distance))
+                candidates = self._start_cells()
                 if candidates.size == 0:
                     raise ValueError(
                         f"Greenhouse: no start lies {self.min_path_distance} m or more from goal "
                         f"{tuple(goal)} by path"
                     )
                 cell = int(candidates[self.np_random.integers(candidates.size)])
-                x, y = self.map.cell_to_world(*divmod(cell, self.map.n_cols))
-                start = np.array([x, y, self.np_random.uniform(-math.pi, math.pi)])
+                start = self._pose_at(cell, float(self.np_random.uniform(-math.pi, math.pi)))
         self.path_length = 0.0
         self.path_distance = math.inf  # set by the first observation
         obs, info = super().reset(options={"start": start, "goal": goal})
