@@ -22,6 +22,12 @@ coding (:class:`rlnav_edu.features.TileCoder`).
 :class:`OneHotObservation` turns any ``Discrete`` observation (a grid cell) into a one-hot
 ``Box`` vector, so a DQN can learn on a grid world whose exact model gives the ground truth
 (lesson 06, the find-the-bug exercises).
+
+The delay wrappers of seed S0, :class:`~rlnav_edu.worlds.delay.DelayedAction` (an
+actuation delay, optionally with the pending commands in the observation) and
+:class:`~rlnav_edu.worlds.delay.TeleopLink` over :class:`~rlnav_edu.worlds.delay.LinkOutages`
+(tele-operation through link outages), live in :mod:`rlnav_edu.worlds.delay` and are
+re-exported here.
 """
 
 from __future__ import annotations
@@ -33,8 +39,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["NavObservationReducer", "OneHotObservation", "QuantizedNavObservation", "SectorNavObservation",
-           "quantized_nav", "sector_nav"]
+from rlnav_edu.worlds.delay import TELEOP_MODES, DelayedAction, LinkOutages, TeleopLink
+
+__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "NavObservationReducer", "OneHotObservation",
+           "QuantizedNavObservation", "SectorNavObservation", "TeleopLink", "quantized_nav", "sector_nav"]
 
 TWO_PI = 2.0 * math.pi
 
