@@ -405,3 +405,17 @@ def test_bad_teleop_arguments_are_clear_errors():
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"operator Broken: action 9 is not in Discrete\(8\)"):
         env.step(None)
+
+
+def test_teleop_link_pickles_mid_outage_and_continues_the_same():
+    env = outage_link("shared")
+    env.reset(seed=2)
+    for _ in range(24):                        # into the stale stretch, messages in flight
+        env.step(1)
+    clone = pickle.loads(pickle.dumps(env))
+    for action in (6, 7, 1, 2, 0, 0, 3, 4, 0, 0, 0, 0):
+        a, b = env.step(action), clone.step(action)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4]
+        assert {k: a[4][k] for k in ("controller", "applied_action", "command_age")} == \
+            {k: b[4][k] for k in ("controller", "applied_action", "command_age")}
