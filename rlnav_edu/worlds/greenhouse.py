@@ -18,12 +18,13 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from rlnav_edu import collision
 from rlnav_edu.kinematics import A4WD1, wrap_angle_float
 from rlnav_edu.lidar import Lidar
-from rlnav_edu.maps import OccupancyMap, load_map
-from rlnav_edu.planning import _blocked_cells, descent_steps, distance_field
+from rlnav_edu.maps import OccupancyMap
+from rlnav_edu.planning import _blocked_cells, distance_field
 from rlnav_edu.worlds._checks import positive
+from rlnav_edu.worlds.local_goal import clearance_table, local_goal_table, snap_table
+from rlnav_edu.worlds.local_goal import shared_map as _shared_map
 from rlnav_edu.worlds.nav import ACTION_SETS, NavReward, NavWorld
 
 __all__ = [
@@ -141,118 +142,7 @@ def greenhouse_map(
     )
 
 
-# ------------------------------------------------------------------ per-map tables
-def snap_table(grid_map: OccupancyMap, radius: float) -> np.ndarray:
-    """For every cell, the nearest cell the inflated grid leaves free (flat indices).
-
-    The robot's centre can lie in a cell whose *centre* is closer than ``radius`` to
-    an obstacle (the inflated grid blocks it although the disk fits where the robot
-    is); such a cell reads the field and the local goal of the nearest unblocked cell
-    within 3 cells (Euclidean between centres, the first in row-major order on ties).
-    Free cells map to themselves; ``-1`` where none is near. Cached on the map.
-    """
-    key = f"greenhouse_snap:{radius!r}"
-    table = grid_map._cache.get(key)
-    if table is not None:
-        return table
-    free = ~_blocked_cells(grid_map, radius)
-    n_rows, n_cols = grid_map.shape
-    reach = 3
-    padded = np.pad(free, reach, constant_values=False)
-    best = np.where(free, 0.0, math.inf)
-    table = np.where(free, np.arange(free.size).reshape(free.shape), -1)
-    rows, cols = np.indices(free.shape)
-    offsets = sorted(
-        (dr * dr + dc * dc, dr, dc)
-        for dr in range(-reach, reach + 1)
-        for dc in range(-reach, reach + 1)
-        if (dr or dc) and dr * dr + dc * dc <= reach * reach
-    )
-    for squared, dr, dc in offsets:
-        there = padded[reach + dr : reach + dr + n_rows, reach + dc : reach + dc + n_cols]
-        better = there & (squared < best)
-        best = np.where(better, squared, best)
-        table = np.where(better, (rows + dr) * n_cols + (cols + dc), table)
-    table = table.ravel().astype(np.intp)
-    table.setflags(write=False)
-    grid_map._cache[key] = table
-    return table
-
-
-def clearance_table(grid_map: OccupancyMap, reach: float = 0.5) -> np.ndarray:
-    """Distance [m] from every cell centre to the nearest occupied cell, capped at ``reach``
-    (:func:`rlnav_edu.collision.distance_to_obstacles`); cached on the map. The local goal's
-    tie-break: of the equally short paths, the one farthest from the rows."""
-    key = f"greenhouse_clearance:{reach!r}"
-    table = grid_map._cache.get(key)
-    if table is None:
-        rows, cols = np.indices(grid_map.shape)
-        x, y = grid_map.cell_to_world(rows, cols)
-        table = collision.distance_to_obstacles(grid_map, np.stack([x, y], axis=-1), reach).reshape(
-            grid_map.shape
-        )
-        table.setflags(write=False)
-        grid_map._cache[key] = table
-    return table
-
-
-def local_goal_table(
-    field: np.ndarray, resolution: float, look_ahead: float, prefer: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    r"""For every cell, the cell reached by walking ``look_ahead`` [m] down the field.
-
-    From cell :math:`c` the shortest path to the goal is followed
-    (:func:`~rlnav_edu.planning.descent_steps`) until it has covered at least
-    ``look_ahead`` metres or reached the goal; that cell is :math:`c`'s *local
-    goal* -- the aisle's exit, the headland corner, the next aisle's mouth (S1
-    section 11.1's "exit of a row or the right row to go in a corridor"). Grid paths
-    are rarely unique; ``prefer`` (the clearance of each cell, :func:`clearance_table`)
-    breaks the ties, so of the equally short paths the walk takes the one farthest
-    from the rows instead of one that hugs them. All cells walk in lockstep, so the
-    table costs about ``look_ahead / resolution`` numpy passes per episode and a step
-    reads it in O(1).
-
-    Returns
-    -------
-    target : ndarray of intp, shape (n_rows * n_cols,)
-        Flat index of the local goal; ``-1`` where the field is infinite.
-    along : ndarray of float64, same shape
-        Path length [m] from the cell to its local goal (``>= look_ahead`` unless
-        the goal came first).
-    """
-    next_cell, step_length = descent_steps(field, resolution, prefer=prefer)
-    n = next_cell.size
-    target = np.arange(n, dtype=np.intp)
-    along = np.zeros(n)
-    reachable = np.isfinite(field.ravel())
-    active = reachable & (next_cell >= 0)
-    # Every step is at least one cell long, so this many passes always suffice.
-    smallest = float(step_length[step_length > 0].min()) if np.any(step_length > 0) else 1.0
-    for _ in range(math.ceil(look_ahead / smallest) + 1):
-        if not active.any():
-            break
-        moving = np.flatnonzero(active)
-        along[moving] += step_length[target[moving]]
-        target[moving] = next_cell[target[moving]]
-        active[moving] = (along[moving] < look_ahead) & (next_cell[target[moving]] >= 0)
-    target[~reachable] = -1
-    return target, along
-
-
 _PAIRS: dict[tuple, np.ndarray] = {}
-_MAPS: dict[str, OccupancyMap] = {}
-
-
-def _shared_map(map: OccupancyMap | str) -> OccupancyMap:
-    """One :class:`OccupancyMap` per bundled name and process: maps are immutable, and their
-    per-map tables (inflation, clearance, snapping) are cached on the map object, so every
-    Greenhouse of a process shares them instead of rebuilding them (seconds) per env."""
-    if isinstance(map, OccupancyMap):
-        return map
-    shared = _MAPS.get(str(map))
-    if shared is None:
-        shared = _MAPS[str(map)] = load_map(map)
-    return shared
 
 
 def held_out_pairs(n: int = N_EVAL_PAIRS, seed: int = EVAL_SEED, **world: Any) -> np.ndarray:
