@@ -40,6 +40,10 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
     # Seed S1's world (rlnav_edu.worlds.greenhouse): the A4WD1 skid-steer rover, 104 LiDAR beams and
     # a local goal on the distance field, in the bundled greenhouse map. 400 = Greenhouse's max_steps.
     "rlnav_edu/Greenhouse-v0": ("rlnav_edu.worlds.greenhouse:Greenhouse", 400, {}),
+    # Seed S0's world (rlnav_edu.worlds.hospital): a telepresence robot (radius 0.23 m, S0's 8 commands)
+    # from the entrance A to the ward B through a lobby with 8 obstacles, Nav-v0's observation plus a
+    # local goal on the distance field. 600 = HospitalLobby's own max_steps.
+    "rlnav_edu/HospitalLobby-v0": ("rlnav_edu.worlds.hospital:HospitalLobby", 600, {}),
 }
 
 
