@@ -38,6 +38,8 @@ __all__ = [
     "greedy_policy",
     "policy_evaluation",
     "policy_iteration",
+    "segment_free",
+    "smooth_path",
     "tabular_model",
     "value_iteration",
 ]
@@ -669,3 +671,74 @@ def field_path(field: np.ndarray, resolution: float, start_cell: Cell, max_lengt
         cell = int(next_cell[cell])
         path.append(divmod(cell, n_cols))
     return path, walked
+
+
+# ============================================================ path smoothing
+def segment_free(map: OccupancyMap | str, a, b, radius: float) -> bool:
+    """True when a disk of ``radius`` [m] swept along the straight segment ``a -> b`` collides nowhere.
+
+    The segment is one straight motion for :func:`rlnav_edu.collision.sweep_arc` (exact up to
+    its 0.1 mm tolerance): ``a``, ``b`` are world points (x, y) [m].
+    """
+    grid = load_map(map)
+    ax, ay = (float(v) for v in np.asarray(a, dtype=float).reshape(-1)[:2])
+    bx, by = (float(v) for v in np.asarray(b, dtype=float).reshape(-1)[:2])
+    length = math.hypot(bx - ax, by - ay)
+    pose = (ax, ay, math.atan2(by - ay, bx - ax) if length > 0 else 0.0)
+    if length == 0:
+        return not bool(collision.disk_collides(grid, (ax, ay), radius))
+    _, collided, _ = collision.sweep_arc(grid, pose, length, 0.0, 1.0, radius)
+    return not collided
+
+
+def smooth_path(map: OccupancyMap | str, cells: Sequence[Cell], inflate: float) -> np.ndarray:
+    r"""Shortcut a grid path to line-of-sight segments; waypoints in world coordinates [m].
+
+    Greedy string pulling: from the current waypoint :math:`w_k` (the first cell's
+    centre), the path's cells are scanned forward while the straight segment from
+    :math:`w_k` to the next cell's centre is free for a disk of radius ``inflate``
+    (:func:`segment_free`: the footprint plus a margin swept along it, exact on the map);
+    the last cell that was visible becomes :math:`w_{k+1}`. A step between neighbouring
+    cells is kept even when it is not certified, so the walk always advances. Every segment
+    replaces a stretch of the grid path between the same two centres, so by the triangle
+    inequality the smoothed path is never longer than the grid path,
+
+    .. math:: \sum_k \lVert w_{k+1} - w_k \rVert \le \sum_i \lVert c_{i+1} - c_i \rVert,
+
+    and it keeps the grid path's first and last cells.
+
+    Parameters
+    ----------
+    map : OccupancyMap or a bundled map name / path
+        The map (not inflated: the disk test does the inflation).
+    cells : sequence of (row, col)
+        A path of cells, e.g. :func:`astar`'s on the inflated grid.
+    inflate : float
+        The disk's radius [m] (footprint + margin).
+
+    Returns
+    -------
+    ndarray of float64, shape (k, 2)
+        Waypoints (x, y) [m], from the first cell's centre to the last's; ``k >= 2``
+        unless the path is a single cell (``k = 1``).
+    """
+    grid = load_map(map)
+    inflate = float(inflate)
+    if not math.isfinite(inflate) or inflate <= 0:
+        raise ValueError(f"smooth_path: inflate must be a radius > 0 m, got {inflate!r}")
+    path = [tuple(int(v) for v in cell) for cell in cells]
+    if not path:
+        raise ValueError("smooth_path: cells is empty; expected a path of (row, col) cells")
+    rows = np.array([r for r, _ in path])
+    cols = np.array([c for _, c in path])
+    x, y = grid.cell_to_world(rows, cols)
+    points = np.stack([np.asarray(x, float), np.asarray(y, float)], axis=1).reshape(-1, 2)
+    waypoints = [0]
+    anchor = 0
+    while anchor < len(path) - 1:
+        reach = anchor + 1
+        while reach + 1 < len(path) and segment_free(grid, points[anchor], points[reach + 1], inflate):
+            reach += 1
+        waypoints.append(reach)
+        anchor = reach
+    return points[waypoints].copy()

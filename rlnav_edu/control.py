@@ -1,0 +1,248 @@
+r"""Path following with discrete commands: pure pursuit and an A* path follower.
+
+:class:`PurePursuit` steers along a polyline of waypoints with the pure-pursuit law
+(Coulter 1992) and quantises the desired twist to the nearest of a world's discrete
+``(v, ω)`` commands; :class:`AStarFollower` plans the polyline with
+:func:`~rlnav_edu.planning.astar` on the grid inflated by the footprint and a margin,
+shortcuts it to line-of-sight segments (:func:`~rlnav_edu.planning.smooth_path`) and
+follows it. Both read only poses and maps: no world is imported, so they drive any
+:class:`~rlnav_edu.worlds.nav.NavWorld` (seed S0's A* baseline in the hospital lobby).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from rlnav_edu import collision
+from rlnav_edu.kinematics import wrap_angle_float
+from rlnav_edu.maps import OccupancyMap, load_map
+from rlnav_edu.planning import astar, smooth_path
+
+__all__ = ["AStarFollower", "PurePursuit"]
+
+
+def _positive(owner: str, value, name: str, unit: str) -> float:
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{owner}: {name} must be a positive number of {unit}, got {value!r}")
+    return value
+
+
+class PurePursuit:
+    r"""Pure pursuit (Coulter 1992) along a polyline, quantised to discrete ``(v, ω)`` commands.
+
+    The *look-ahead point* :math:`q` is the point of the path ``look_ahead`` metres
+    (:math:`L`) beyond the robot's projection on it (the projection only moves forward,
+    so a path that passes near itself is not short-circuited; the last waypoint ends it).
+    With :math:`\alpha = \operatorname{atan2}(q_y - y, q_x - x) - \theta` the bearing of
+    :math:`q` and :math:`L_d = \lVert q - p \rVert`, the arc through the robot and
+    :math:`q` tangent to the heading has curvature (Coulter 1992, eq. 2)
+
+    .. math:: \kappa = \frac{2 \sin\alpha}{L_d},
+
+    and the desired twist is :math:`(v_d, \omega_d) = (v, v\kappa)` at the forward speed
+    :math:`v` of the commands. The discrete choice rule:
+
+    1. **Turn in place** when :math:`|\alpha| > \alpha_\text{turn}` (``turn_angle``, default
+       π/4) and the command set has rotations on the spot (``v = 0``): the one turning
+       towards :math:`q` with the largest :math:`|\omega|`.
+    2. Otherwise a **forward** command (``v > 0``; S0's front, left-front, right-front):
+       the one whose :math:`\omega` is nearest to :math:`\omega_d + \rho / \Delta t`, where the
+       residual :math:`\rho \leftarrow \rho + (\omega_d - \omega_\text{chosen})\,\Delta t`
+       accumulates the heading the quantisation has not yet turned (first-order
+       error-feedback, "sigma-delta", quantisation: the mean turn rate over a few steps
+       follows :math:`\omega_d`, where nearest-command rounding would drive straight until
+       :math:`|\omega_d|` exceeds half the turn rate). :math:`|\rho|` is capped at one
+       step's largest turn and reset by a turn in place.
+
+    Parameters
+    ----------
+    commands : sequence of (v [m/s], ω [rad/s])
+        The discrete commands in action order (e.g. ``ACTION_SETS["s0"]``); at least
+        one must drive forward.
+    look_ahead : float
+        :math:`L` [m].
+    turn_angle : float
+        :math:`\alpha_\text{turn}` [rad].
+    dt : float
+        Command duration [s] (the residual's time step).
+    """
+
+    def __init__(self, commands: Sequence[tuple[float, float]], *, look_ahead: float = 0.5,
+                 turn_angle: float = math.pi / 4, dt: float = 0.25) -> None:
+        try:
+            self.commands = tuple((float(v), float(w)) for v, w in commands)
+        except (TypeError, ValueError):
+            raise ValueError(f"PurePursuit: commands must be (v, ω) pairs, got {commands!r}") from None
+        self._forward = [a for a, (v, _) in enumerate(self.commands) if v > 0]
+        if not self._forward:
+            raise ValueError(f"PurePursuit: no command drives forward (v > 0) in {self.commands}")
+        self.speed = max(self.commands[a][0] for a in self._forward)
+        self._forward = [a for a in self._forward if self.commands[a][0] == self.speed]
+        self._turn_left = self._in_place(+1)
+        self._turn_right = self._in_place(-1)
+        self.look_ahead = _positive("PurePursuit", look_ahead, "look_ahead", "m")
+        self.turn_angle = _positive("PurePursuit", turn_angle, "turn_angle", "rad")
+        self.dt = _positive("PurePursuit", dt, "dt", "s")
+        self._max_turn = max(abs(w) for _, w in self.commands) * self.dt
+        self.path = np.zeros((0, 2))
+        self.reset(np.zeros((1, 2)))
+
+    def _in_place(self, sign: int) -> int | None:
+        spins = [a for a, (v, w) in enumerate(self.commands) if v == 0 and sign * w > 0]
+        return max(spins, key=lambda a: abs(self.commands[a][1])) if spins else None
+
+    def reset(self, path) -> None:
+        """Follow a new polyline ``path`` (shape (k, 2), world metres) from its start."""
+        path = np.asarray(path, dtype=float)
+        if path.ndim != 2 or path.shape[1] != 2 or path.shape[0] < 1 or not np.all(np.isfinite(path)):
+            raise ValueError(f"PurePursuit: path must be a (k >= 1, 2) array of finite (x, y), "
+                             f"got shape {path.shape}")
+        self.path = path
+        segments = np.diff(path, axis=0)
+        self._lengths = np.hypot(segments[:, 0], segments[:, 1])
+        self._cumulative = np.concatenate([[0.0], np.cumsum(self._lengths)])
+        self._progress = 0.0  # arc length of the projection [m], never decreasing
+        self.residual = 0.0
+
+    @property
+    def length(self) -> float:
+        """Length of the path [m]."""
+        return float(self._cumulative[-1])
+
+    def _point_at(self, s: float) -> np.ndarray:
+        s = min(max(s, 0.0), self.length)
+        k = min(int(np.searchsorted(self._cumulative, s, side="right")) - 1, len(self._lengths) - 1)
+        if k < 0:
+            return self.path[0].copy()
+        t = (s - self._cumulative[k]) / self._lengths[k] if self._lengths[k] > 0 else 0.0
+        return self.path[k] + t * (self.path[k + 1] - self.path[k])
+
+    def _project(self, x: float, y: float) -> float:
+        """Arc length of the nearest path point at or beyond the current progress (within 2 L ahead)."""
+        best_s, best_d = self._progress, math.inf
+        window = self._progress + 2.0 * self.look_ahead
+        for k, length in enumerate(self._lengths):
+            s0 = self._cumulative[k]
+            if s0 + length < self._progress or s0 > window:
+                continue
+            a, b = self.path[k], self.path[k + 1]
+            t = 0.0 if length == 0 else ((x - a[0]) * (b[0] - a[0]) + (y - a[1]) * (b[1] - a[1])) / length**2
+            t = min(max(t, (self._progress - s0) / length if length > 0 else 0.0), 1.0)
+            px, py = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            d = math.hypot(x - px, y - py)
+            if d < best_d:
+                best_s, best_d = s0 + t * length, d
+        return best_s
+
+    def target(self, pose) -> np.ndarray:
+        """The look-ahead point (x, y) [m] for ``pose``; advances the projection."""
+        x, y = float(pose[0]), float(pose[1])
+        if len(self._lengths):
+            self._progress = self._project(x, y)
+        return self._point_at(self._progress + self.look_ahead)
+
+    def curvature(self, pose) -> tuple[float, float]:
+        r"""``(κ [1/m], α [rad])``: the pure-pursuit curvature :math:`2 \sin\alpha / L_d` and the bearing."""
+        qx, qy = self.target(pose).tolist()
+        x, y, theta = (float(v) for v in pose[:3])
+        alpha = wrap_angle_float(math.atan2(qy - y, qx - x) - theta)
+        distance = math.hypot(qx - x, qy - y)
+        return (2.0 * math.sin(alpha) / distance if distance > 1e-9 else 0.0), alpha
+
+    def __call__(self, pose) -> int:
+        """The action (index into ``commands``) for ``pose`` = (x, y, θ)."""
+        kappa, alpha = self.curvature(pose)
+        if abs(alpha) > self.turn_angle:
+            spin = self._turn_left if alpha > 0 else self._turn_right
+            if spin is not None:
+                self.residual = 0.0
+                return spin
+        desired = self.speed * kappa
+        aim = desired + self.residual / self.dt
+        action = min(self._forward, key=lambda a: abs(self.commands[a][1] - aim))
+        self.residual += (desired - self.commands[action][1]) * self.dt
+        self.residual = min(max(self.residual, -self._max_turn), self._max_turn)
+        return action
+
+
+class AStarFollower:
+    r"""The A* baseline: plan on the inflated grid, smooth to line of sight, follow by pure pursuit.
+
+    ``reset(info)`` plans from ``info["pose"]`` to ``info["goal"]``: 8-connected
+    :func:`~rlnav_edu.planning.astar` on the map inflated by ``radius + margin``
+    (:func:`rlnav_edu.collision.inflate`; a start or goal cell the inflation blocks is
+    moved to the nearest free cell), :func:`~rlnav_edu.planning.smooth_path` with a disk
+    of ``radius + margin``, the first waypoint replaced by the robot's position and the
+    last by the goal. ``__call__(info)`` returns :class:`PurePursuit`'s action for
+    ``info["pose"]``. It is the scripted operator of the delay wrappers and a policy
+    in its own right (``action = follower(info)``).
+
+    Parameters
+    ----------
+    map : OccupancyMap or a bundled map name
+    radius : float
+        Footprint radius [m].
+    commands : sequence of (v, ω)
+        The world's discrete commands.
+    margin : float
+        Planning clearance beyond the footprint [m].
+    look_ahead, turn_angle, dt : float
+        :class:`PurePursuit`'s parameters.
+    """
+
+    def __init__(self, map: OccupancyMap | str, radius: float, commands: Sequence[tuple[float, float]], *,
+                 margin: float = 0.1, look_ahead: float = 0.5, turn_angle: float = math.pi / 4,
+                 dt: float = 0.25) -> None:
+        self.map = load_map(map)
+        self.radius = _positive("AStarFollower", radius, "radius", "m")
+        margin = float(margin)
+        if not math.isfinite(margin) or margin < 0:
+            raise ValueError(f"AStarFollower: margin must be a clearance >= 0 m, got {margin!r}")
+        self.margin = margin
+        self.plan_radius = self.radius + margin
+        self.pursuit = PurePursuit(commands, look_ahead=look_ahead, turn_angle=turn_angle, dt=dt)
+        self.inflated = collision.inflate(self.map, self.plan_radius)
+        self.cells: list[tuple[int, int]] = []
+        self.waypoints = np.zeros((0, 2))
+
+    def _free_cell(self, x: float, y: float, label: str) -> tuple[int, int]:
+        """The cell of (x, y), or the nearest (by centre distance) the inflated grid leaves free."""
+        row, col = (int(v) for v in self.map.world_to_cell(x, y))
+        if self.map.in_bounds(row, col) and not self.inflated.occupied[row, col]:
+            return row, col
+        free_rows, free_cols = np.nonzero(~self.inflated.occupied)
+        if free_rows.size == 0:
+            raise ValueError(f"AStarFollower: no cell of map {self.map.name!r} is free for radius "
+                             f"{self.plan_radius} m")
+        k = int(np.argmin((free_rows - row) ** 2 + (free_cols - col) ** 2))
+        return int(free_rows[k]), int(free_cols[k])
+
+    def plan(self, start, goal) -> np.ndarray:
+        """Waypoints (k, 2) [m] from ``start`` (x, y, ...) to ``goal`` (x, y)."""
+        sx, sy = (float(v) for v in np.asarray(start, dtype=float).reshape(-1)[:2])
+        gx, gy = (float(v) for v in np.asarray(goal, dtype=float).reshape(-1)[:2])
+        result = astar(self.inflated, self._free_cell(sx, sy, "start"), self._free_cell(gx, gy, "goal"), 8)
+        if result is None:
+            raise ValueError(f"AStarFollower: no path from {(sx, sy)} to {(gx, gy)} on map "
+                             f"{self.map.name!r} inflated by {self.plan_radius} m")
+        self.cells = result[0]
+        waypoints = smooth_path(self.map, self.cells, self.plan_radius)
+        if len(waypoints) == 1:
+            waypoints = np.vstack([waypoints, waypoints])
+        waypoints[0] = (sx, sy)
+        waypoints[-1] = (gx, gy)
+        return waypoints
+
+    def reset(self, info: dict[str, Any]) -> None:
+        """Plan from ``info["pose"]`` to ``info["goal"]`` and start following."""
+        self.waypoints = self.plan(info["pose"], info["goal"])
+        self.pursuit.reset(self.waypoints)
+
+    def __call__(self, info: dict[str, Any]) -> int:
+        """The action for ``info["pose"]``."""
+        return self.pursuit(info["pose"])

@@ -1,0 +1,145 @@
+"""Path smoothing, pure pursuit with discrete commands, and the A* follower (seed S0's baseline)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from rlnav_edu import collision
+from rlnav_edu.control import AStarFollower, PurePursuit
+from rlnav_edu.maps import OccupancyMap
+from rlnav_edu.planning import astar, segment_free, smooth_path
+from rlnav_edu.worlds.hospital import GOAL, VERIFICATION_STARTS, HospitalLobby
+from rlnav_edu.worlds.nav import ACTION_SETS
+
+S0 = ACTION_SETS["s0"]
+
+
+@pytest.fixture(scope="module")
+def env():
+    return HospitalLobby()
+
+
+def corridor() -> OccupancyMap:
+    occupied = np.ones((12, 60), dtype=bool)
+    occupied[2:10, 2:58] = False  # a straight corridor 0.4 m wide, 2.8 m long
+    return OccupancyMap(occupied, resolution=0.05)
+
+
+def test_a_straight_corridor_smooths_to_two_waypoints():
+    grid = corridor()
+    inflated = collision.inflate(grid, 0.1)
+    path, _ = astar(inflated, (5, 5), (6, 54), connectivity=8)
+    waypoints = smooth_path(grid, path, 0.1)
+    assert waypoints.shape == (2, 2)
+    np.testing.assert_allclose(waypoints[0], grid.cell_to_world(5, 5))
+    np.testing.assert_allclose(waypoints[1], grid.cell_to_world(6, 54))
+
+
+def test_smoothed_lobby_path_is_free_and_no_longer(env):
+    inflated = collision.inflate(env.map, env.plan_radius)
+    start = env.map.world_to_cell(*VERIFICATION_STARTS[0][:2])
+    cells, length = astar(inflated, start, env.map.world_to_cell(*GOAL), connectivity=8)
+    waypoints = smooth_path(env.map, cells, env.plan_radius)
+    assert 2 < len(waypoints) < 12  # the route bends: a few segments, far fewer than cells
+    smoothed = float(np.sum(np.hypot(*np.diff(waypoints, axis=0).T)))
+    assert smoothed <= length + 1e-9
+    assert smoothed >= math.dist(waypoints[0], waypoints[-1])
+    for a, b in itertools.pairwise(waypoints):
+        assert segment_free(env.map, a, b, env.plan_radius)
+        # dense check of the footprint along the segment, independent of sweep_arc
+        points = np.linspace(a, b, 400)
+        assert not np.any(collision.disk_collides(env.map, points, env.radius))
+
+
+def test_segment_free_by_geometry():
+    grid = corridor()
+    y = float(grid.cell_to_world(5, 0)[1])
+    assert segment_free(grid, (0.3, 0.3), (2.5, 0.3), 0.15)
+    assert not segment_free(grid, (0.3, 0.3), (2.5, 0.3), 0.21)  # the corridor is 0.4 m wide
+    assert not segment_free(grid, (0.3, y), (0.3, 0.75), 0.05)  # into the top wall
+    with pytest.raises(ValueError, match="inflate must be a radius > 0"):
+        smooth_path(grid, [(5, 5)], 0.0)
+
+
+def test_pure_pursuit_curvature_is_coulters():
+    pursuit = PurePursuit(S0, look_ahead=0.5)
+    pursuit.reset([(0.0, 0.0), (10.0, 0.0)])
+    kappa, alpha = pursuit.curvature((0.0, -0.3, 0.0))
+    # look-ahead point (0.5, 0): α = atan2(0.3, 0.5), L_d = hypot(0.5, 0.3)
+    assert alpha == pytest.approx(math.atan2(0.3, 0.5))
+    assert kappa == pytest.approx(2 * math.sin(alpha) / math.hypot(0.5, 0.3))
+    assert kappa == pytest.approx(2 * 0.3 / (0.5**2 + 0.3**2))  # = 2 e / L_d^2
+
+
+def test_choice_rule():
+    pursuit = PurePursuit(S0, look_ahead=0.5)
+    pursuit.reset([(0.0, 0.0), (10.0, 0.0)])
+    assert pursuit((0.0, 0.0, 0.0)) == 0  # on the path, heading along it: front
+    assert pursuit((0.0, 0.0, math.pi / 2)) == 3  # the path is to the right: turn right in place
+    assert pursuit((0.0, 0.0, -math.pi)) in (2, 3)
+    pursuit.reset([(0.0, 0.0), (10.0, 0.0)])
+    assert pursuit((0.0, 0.0, -0.6)) == 4  # 34° to the left of the heading: left-front
+
+
+def test_error_feedback_tracks_the_desired_turn_rate():
+    pursuit = PurePursuit(S0, look_ahead=0.5)
+    pursuit.reset([(0.0, 0.0), (10.0, 0.0)])
+    pose = (0.0, -0.1, 0.0)
+    kappa, _ = pursuit.curvature(pose)
+    desired = 0.2 * kappa  # between 0 and 0.8 rad/s: no single command gives it
+    assert 0.1 < desired < 0.7
+    chosen = [S0[pursuit(pose)][1] for _ in range(200)]
+    assert set(chosen) == {0.0, 0.8}
+    assert np.mean(chosen) == pytest.approx(desired, abs=0.8 / 200 + 1e-9)
+
+
+def test_bad_commands_and_paths():
+    with pytest.raises(ValueError, match="no command drives forward"):
+        PurePursuit([(0.0, 1.0), (-0.2, 0.0)])
+    with pytest.raises(ValueError, match=r"path must be a \(k >= 1, 2\) array"):
+        PurePursuit(S0).reset(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="look_ahead must be a positive"):
+        PurePursuit(S0, look_ahead=0.0)
+
+
+def drive(env, follower, options):
+    _obs, info = env.reset(options=options)
+    follower.reset(info)
+    while True:
+        _obs, _reward, terminated, truncated, info = env.step(follower(info))
+        if terminated or truncated:
+            return info
+
+
+@pytest.fixture(scope="module")
+def follower(env):
+    return AStarFollower(env.map, env.radius, env.commands, margin=0.1, look_ahead=0.5, dt=env.dt)
+
+
+def test_astar_follower_reaches_b_from_every_verification_start(env, follower):
+    for j in range(len(VERIFICATION_STARTS)):
+        info = drive(env, follower, {"verification": j})
+        assert info["is_success"] and not info["collision"]
+        # near the shortest path: the grid field's 8-connected length is an upper bound of the
+        # Euclidean shortest path, and the trip is never shorter than the straight line
+        assert math.dist(VERIFICATION_STARTS[j][:2], GOAL) <= info["path_length"] + 0.3
+        assert info["path_length"] <= 1.02 * info["shortest_path"]
+
+
+def test_astar_follower_on_the_held_out_trips(env, follower):
+    lengths = []
+    for i in range(len(env.held_out_trips)):
+        info = drive(env, follower, {"trip": i})
+        assert info["is_success"] and not info["collision"], f"trip {i}"
+        lengths.append(info["path_length"] / info["shortest_path"])
+    assert max(lengths) <= 1.02
+
+
+def test_astar_follower_starts_next_to_a_wall(env, follower):
+    # (3.0, 0.3): the disk fits but the planner's inflated grid blocks the cell; the plan snaps
+    info = drive(env, follower, {"start": (3.0, 0.3, 0.0)})
+    assert info["is_success"] and not info["collision"]
