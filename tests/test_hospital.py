@@ -100,17 +100,18 @@ def test_spaces_follow_the_contract(env):
 def test_observation_is_nav_v0s_then_the_local_goal(env):
     rng = np.random.default_rng(0)
     obs, info = env.reset(seed=5)
-    cap = math.hypot(env.map.width, env.map.height)
+    diagonal = math.hypot(env.map.width, env.map.height)
     for _ in range(300):
         assert np.all(obs >= -1) and np.all(obs <= 1)
         x, y, theta = info["pose"]
         np.testing.assert_allclose(obs[:24], 2 * (env.ranges - 0.12) / (3.5 - 0.12) - 1, atol=1e-6)
-        assert obs[24] == pytest.approx(2 * min(info["distance"], cap) / cap - 1, abs=1e-6)
+        assert obs[24] == pytest.approx(2 * min(info["distance"], diagonal) / diagonal - 1, abs=1e-6)
         error = math.atan2(GOAL[1] - y, GOAL[0] - x) - theta
         assert obs[25] == pytest.approx(math.sin(error), abs=1e-6)
         assert obs[26] == pytest.approx(math.cos(error), abs=1e-6)
         lx, ly = info["local_goal"]
-        assert obs[27] == pytest.approx(2 * min(math.hypot(lx - x, ly - y), 0.8) / 0.8 - 1, abs=1e-6)
+        cap = env.look_ahead
+        assert obs[27] == pytest.approx(2 * min(math.hypot(lx - x, ly - y), cap) / cap - 1, abs=1e-6)
         bearing = math.atan2(ly - y, lx - x) - theta
         assert obs[28] == pytest.approx(math.sin(bearing), abs=1e-6)
         assert obs[29] == pytest.approx(math.cos(bearing), abs=1e-6)
@@ -215,3 +216,22 @@ def test_render_draws_the_local_goal():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3
     assert np.any(np.all(frame == (240, 140, 30), axis=-1))
+
+
+def test_following_the_local_goal_reaches_b(env):
+    # turn towards the local goal (in place beyond 0.6 rad, left/right-front beyond 0.15 rad), else front
+    for j in range(len(VERIFICATION_STARTS)):
+        obs, info = env.reset(options={"verification": j})
+        for _ in range(env.max_steps):
+            bearing = math.atan2(obs[28], obs[29])
+            if abs(bearing) < 0.15:
+                action = 0
+            elif abs(bearing) < 0.6:
+                action = 4 if bearing > 0 else 5
+            else:
+                action = 2 if bearing > 0 else 3
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert info["is_success"] and not info["collision"]
+        assert info["path_length"] <= info["shortest_path"]

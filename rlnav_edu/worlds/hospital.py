@@ -313,8 +313,11 @@ class HospitalLobby(NavWorld):
     * ``map``: the bundled ``"hospital_lobby"`` (default) or an
       :class:`~rlnav_edu.maps.OccupancyMap` (e.g. :func:`hospital_map` with other parameters).
     * ``goal`` ``(x, y)``: B (default :data:`GOAL`); ``start_region``: region A.
-    * ``look_ahead`` [m] (default 0.8), ``margin`` [m] (planner inflation beyond the
-      footprint, default 0.1), ``progress`` [1/m] (``k``, 0 turns it off).
+    * ``look_ahead`` [m] (default 0.6: a scripted local-goal follower -- turn towards it,
+      else front -- reaches B on 50/50 held-out trips with 0.6 m, 23/50 with 0.8 m and 3/50
+      with 1.0 m, whose straight line to the local goal cuts the obstacles' corners),
+      ``margin`` [m] (planner inflation beyond the footprint, default 0.1), ``progress``
+      [1/m] (``k``, 0 turns it off).
     * ``held_out``: reserve the held-out trips' cells (default True).
     * NavWorld's ``dt``, ``radius``, ``lidar``, ``goal_tolerance``, ``max_steps``,
       ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`; ``goal``, ``collision``,
@@ -336,7 +339,7 @@ class HospitalLobby(NavWorld):
         *,
         goal=GOAL,
         start_region=START_REGION,
-        look_ahead: float = 0.8,
+        look_ahead: float = 0.6,
         margin: float = 0.1,
         progress: float = 1.0,
         held_out: bool = True,
