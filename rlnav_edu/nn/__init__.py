@@ -6,9 +6,11 @@ Nothing here needs torch; tests compare against it where it is installed.
 from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.conv2d import Conv2d, MaxPool2d
 from rlnav_edu.nn.gradcheck import grad_check, numerical_gradient, relative_error
+from rlnav_edu.nn.gru import GRU, LastStep
 from rlnav_edu.nn.image import ImageQNet
 from rlnav_edu.nn.layers import (
     Conv1d,
+    Dropout,
     DuelingHead,
     Flatten,
     Layer,
@@ -24,8 +26,10 @@ from rlnav_edu.nn.layers import (
 from rlnav_edu.nn.losses import LOSSES, huber_loss, mse_loss
 from rlnav_edu.nn.network import MLP, Network, Sequential, TwoStreamNet, build_network
 from rlnav_edu.nn.optim import SGD, Adam, Optimizer, RMSProp, StepLR, clip_grad_norm, flush_subnormals
+from rlnav_edu.nn.recurrent import GRUQNet, HistoryMLP
 
 __all__ = [
+    "GRU",
     "LOSSES",
     "MLP",
     "SGD",
@@ -33,9 +37,13 @@ __all__ = [
     "BlasThreadLimit",
     "Conv1d",
     "Conv2d",
+    "Dropout",
     "DuelingHead",
     "Flatten",
+    "GRUQNet",
+    "HistoryMLP",
     "ImageQNet",
+    "LastStep",
     "Layer",
     "Linear",
     "MaxPool2d",

@@ -28,6 +28,7 @@ from numpy.lib.stride_tricks import as_strided
 __all__ = [
     "INITS",
     "Conv1d",
+    "Dropout",
     "DuelingHead",
     "Flatten",
     "Layer",
@@ -258,6 +259,52 @@ class Flatten(Layer):
 
     def backward(self, grad_out, input_grad=True):
         return grad_out.reshape(self._shape)
+
+
+# --------------------------------------------------------------------------- Dropout
+
+
+class Dropout(Layer):
+    r"""Inverted dropout (Srivastava et al. 2014): zero each input with probability ``p`` in training.
+
+    .. math:: y = x \odot m / (1 - p), \qquad m_i \sim \mathrm{Bernoulli}(1 - p)
+
+    :meth:`forward` (training) draws a fresh mask from ``rng``; :meth:`predict`
+    (inference) is the identity, which the :math:`1/(1 - p)` scaling makes the
+    expected training output. Backward multiplies by the same scaled mask.
+
+    Parameters
+    ----------
+    p : float in [0, 1)
+        Drop probability (``p = 0`` is the identity in training too, and draws nothing).
+    rng : numpy.random.Generator or int or None
+        Source of every mask.
+    """
+
+    def __init__(self, p, *, rng=None):
+        if isinstance(p, bool) or not 0.0 <= float(p) < 1.0:
+            raise ValueError(f"Dropout: p must be a probability in [0, 1), got {p!r}")
+        self.p = float(p)
+        self.rng = np.random.default_rng(rng)
+        self._mask = None
+
+    def forward(self, x):
+        x = np.asarray(x)
+        if self.p == 0.0:
+            self._mask = None
+            return x
+        keep = self.rng.random(x.shape) >= self.p
+        self._mask = keep.astype(x.dtype) * x.dtype.type(1.0 / (1.0 - self.p))
+        return x * self._mask
+
+    def predict(self, x):
+        return np.asarray(x)
+
+    def backward(self, grad_out, input_grad=True):
+        return grad_out if self._mask is None else grad_out * self._mask
+
+    def __repr__(self) -> str:
+        return f"Dropout(p={self.p})"
 
 
 # --------------------------------------------------------------------------- Conv1d

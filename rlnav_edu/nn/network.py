@@ -424,7 +424,10 @@ def build_network(config: dict, seed=None) -> Network:
     ``{"type": "mlp", "sizes": [...], "dueling": ..., "init": ..., "dtype": "float32"}`` or
     ``{"type": "two_stream", "goal_dim": ..., "n_beams": ..., ...}`` (the keyword arguments of
     :class:`TwoStreamNet`) or ``{"type": "image", "in_shape": [C, H, W], "n_actions": ..., ...}``
-    (those of :class:`rlnav_edu.nn.image.ImageQNet`).
+    (those of :class:`rlnav_edu.nn.image.ImageQNet`) or ``{"type": "gru", "obs_dim": ...,
+    "n_actions": ..., "hidden_size": 64, "num_layers": 3, ...}`` /
+    ``{"type": "history_mlp", "obs_dim": ..., "history": 8, "hidden": [...], "n_actions": ...}``
+    (those of :class:`rlnav_edu.nn.recurrent.GRUQNet` / :class:`~rlnav_edu.nn.recurrent.HistoryMLP`).
     """
     options = dict(config)
     kind = options.pop("type", None)
@@ -439,4 +442,11 @@ def build_network(config: dict, seed=None) -> Network:
 
         in_shape, n_actions = options.pop("in_shape"), options.pop("n_actions")
         return ImageQNet(in_shape, n_actions, seed=seed, dtype=dtype, **options)
-    raise ValueError(f"network type must be 'mlp', 'two_stream' or 'image', got {kind!r}")
+    if kind in ("gru", "history_mlp"):  # seed S0's history networks (recurrent imports this module)
+        from rlnav_edu.nn.recurrent import GRUQNet, HistoryMLP
+
+        cls = GRUQNet if kind == "gru" else HistoryMLP
+        return cls(seed=seed, dtype=dtype, **options)
+    raise ValueError(
+        f"network type must be 'mlp', 'two_stream', 'image', 'gru' or 'history_mlp', got {kind!r}"
+    )

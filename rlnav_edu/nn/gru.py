@@ -1,0 +1,277 @@
+r"""Gated recurrent unit (GRU) layer with full backpropagation through time, and ``LastStep``.
+
+The GRU of Cho et al. (2014), "Learning phrase representations using RNN
+encoder-decoder for statistical machine translation", in the form of PyTorch's
+``torch.nn.GRU`` documentation (the reset gate multiplies the *hidden* part of
+the candidate, :math:`r \odot (h W_{hn} + b_{hn})`, which is what cuDNN and torch
+compute). For a row vector input :math:`x_t` and previous state :math:`h_{t-1}`:
+
+.. math::
+    r_t &= \sigma(x_t W_{ir} + b_{ir} + h_{t-1} W_{hr} + b_{hr}) \\
+    z_t &= \sigma(x_t W_{iz} + b_{iz} + h_{t-1} W_{hz} + b_{hz}) \\
+    n_t &= \tanh(x_t W_{in} + b_{in} + r_t \odot (h_{t-1} W_{hn} + b_{hn})) \\
+    h_t &= (1 - z_t) \odot n_t + z_t \odot h_{t-1}
+
+with :math:`h_0 = 0`. The three gates' weights sit side by side as column
+blocks in the order (r, z, n): ``W_ih = [W_ir | W_iz | W_in]`` of shape
+``(input_size, 3H)`` and ``W_hh = [W_hr | W_hz | W_hn]`` of shape ``(H, 3H)``, so
+``torch.nn.GRU``'s ``weight_ih_l0`` is ``W_ih.T`` and ``weight_hh_l0`` is ``W_hh.T``.
+
+Backpropagation through time (BPTT). Let :math:`\delta_t = \partial L/\partial h_t`
+be the *total* gradient of the state at step t: the output gradient of step t
+plus what flows back from step t + 1. Differentiating the four lines above,
+with :math:`a` the pre-activations and :math:`g_n = h_{t-1} W_{hn} + b_{hn}`:
+
+.. math::
+    \frac{\partial L}{\partial a_n} &= \delta_t (1 - z_t)(1 - n_t^2), \qquad
+    \frac{\partial L}{\partial a_z} = \delta_t (h_{t-1} - n_t)\, z_t (1 - z_t), \\
+    \frac{\partial L}{\partial a_r} &= \frac{\partial L}{\partial a_n}\, g_n\, r_t (1 - r_t), \qquad
+    \frac{\partial L}{\partial g_n} = \frac{\partial L}{\partial a_n}\, r_t, \\
+    \delta_{t-1} &= \frac{\partial L}{\partial y_{t-1}} + \delta_t z_t
+        + \Big[\tfrac{\partial L}{\partial a_r}, \tfrac{\partial L}{\partial a_z},
+               \tfrac{\partial L}{\partial g_n}\Big] W_{hh}^\top .
+
+Every factor multiplying :math:`\delta_t` is known after the forward pass, so the
+backward pass computes them for all steps at once; the loop over time keeps
+only the recursion for :math:`\delta` (one product with :math:`W_{hh}^\top` per
+step). The parameter gradients are then sums over steps, each one matrix
+product over all ``T * N`` rows: :math:`\partial L/\partial W_{ih} = X^\top
+[\partial a]`, :math:`\partial L/\partial W_{hh} = H_{prev}^\top [\partial a_r,
+\partial a_z, \partial g_n]`, and the input gradient :math:`[\partial a] W_{ih}^\top`.
+
+Speed: the work is done time-major, ``(T, N, ...)``, so each step reads and
+writes contiguous blocks; the input projection of all T steps is one matrix
+product, each step one product with ``W_hh``, and the loops write into arrays
+allocated once per call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rlnav_edu.nn.layers import Layer, init_weights
+
+__all__ = ["GRU", "GRU_INITS", "LastStep"]
+
+GRU_INITS = ("torch", "glorot")
+
+
+def _sigmoid_(a):
+    r"""In place :math:`\sigma(a) = \tfrac12 (1 + \tanh(a/2))` (no overflow for large :math:`|a|`)."""
+    a *= 0.5
+    np.tanh(a, out=a)
+    a *= 0.5
+    a += 0.5
+    return a
+
+
+class GRU(Layer):
+    r"""One GRU layer over whole sequences: ``(N, T, input_size)`` -> ``(N, T, hidden_size)``.
+
+    The equations, their source and the backward pass are in the module
+    docstring (:mod:`rlnav_edu.nn.gru`). Stack layers with
+    ``Sequential([GRU(d, H, rng=rng), GRU(H, H, rng=rng)])``.
+
+    Parameters
+    ----------
+    input_size, hidden_size : int
+        Features per step in, and the state size H.
+    rng : numpy.random.Generator or int or None
+        Generator (or seed) for the initial weights.
+    init : {"torch", "glorot"}, default "torch"
+        ``"torch"``: every weight and bias :math:`\sim U(\pm 1/\sqrt{H})`, PyTorch's default
+        for ``nn.GRU``. ``"glorot"``: each gate's block Xavier-uniform,
+        :math:`U(\pm\sqrt{6/(n_{in} + H)})`, biases 0.
+    dtype : numpy dtype, default float32
+
+    Attributes
+    ----------
+    W_ih : ndarray (input_size, 3H)
+    W_hh : ndarray (H, 3H)
+    b_ih, b_hh : ndarray (3H,)
+        Column blocks in the gate order (r, z, n), as PyTorch's ``weight_ih_l0.T`` etc.
+    grad_W_ih, grad_W_hh, grad_b_ih, grad_b_hh
+        Overwritten by every :meth:`backward`.
+    """
+
+    param_names = ("W_ih", "W_hh", "b_ih", "b_hh")
+
+    def __init__(self, input_size, hidden_size, *, rng=None, init="torch", dtype=np.float32):
+        for name, value in (("input_size", input_size), ("hidden_size", hidden_size)):
+            if isinstance(value, bool) or int(value) != value or value < 1:
+                raise ValueError(f"GRU: {name} must be a positive integer, got {value!r}")
+        if init not in GRU_INITS:
+            raise ValueError(f"GRU: init must be one of {GRU_INITS}, got {init!r}")
+        rng = np.random.default_rng(rng)
+        self.input_size, self.hidden_size = int(input_size), int(hidden_size)
+        self.init = init
+        n_in, h = self.input_size, self.hidden_size
+        if init == "torch":
+            bound = 1.0 / np.sqrt(h)
+            self.W_ih = rng.uniform(-bound, bound, size=(n_in, 3 * h)).astype(dtype)
+            self.W_hh = rng.uniform(-bound, bound, size=(h, 3 * h)).astype(dtype)
+            self.b_ih = rng.uniform(-bound, bound, size=3 * h).astype(dtype)
+            self.b_hh = rng.uniform(-bound, bound, size=3 * h).astype(dtype)
+        else:  # glorot, per gate block: fan_in -> H
+            self.W_ih, _ = init_weights((n_in, 3 * h), n_in, h, "glorot", rng, dtype)
+            self.W_hh, _ = init_weights((h, 3 * h), h, h, "glorot", rng, dtype)
+            self.b_ih = np.zeros(3 * h, dtype=dtype)
+            self.b_hh = np.zeros(3 * h, dtype=dtype)
+        for name in self.param_names:
+            setattr(self, "grad_" + name, np.zeros_like(getattr(self, name)))
+        self._cache = None
+
+    # ------------------------------------------------------------------ forward
+    def _check_input(self, x):
+        x = np.asarray(x)
+        if x.ndim != 3 or x.shape[2] != self.input_size or x.shape[1] < 1:
+            raise ValueError(
+                f"GRU expects input (N, T, {self.input_size}) with T >= 1, got shape {x.shape}"
+            )
+        return x.astype(self.W_ih.dtype, copy=False)
+
+    def _run(self, x, keep):
+        """Forward recursion, time-major; returns the states ``(T + 1, N, H)`` (row 0 is h0 = 0)."""
+        x = self._check_input(x)
+        n, t_len, _ = x.shape
+        h = self.hidden_size
+        dtype = self.W_ih.dtype
+        x_tm = np.ascontiguousarray(x.transpose(1, 0, 2)).reshape(t_len * n, self.input_size)
+        # The input projections of all T steps, two products (contiguous blocks for the loop):
+        # rz[t] holds -(x_t W_i{r,z} + b_i{r,z} + b_h{r,z}), then sigma(...) = [r_t | z_t] in place;
+        # cand[t] holds x_t W_in + b_in, then n_t in place.
+        rz = np.dot(x_tm, self.W_ih[:, : 2 * h]).reshape(t_len, n, 2 * h)
+        rz += self.b_ih[: 2 * h] + self.b_hh[: 2 * h]
+        np.negative(rz, out=rz)
+        cand = np.dot(x_tm, self.W_ih[:, 2 * h :]).reshape(t_len, n, h)
+        cand += self.b_ih[2 * h :]
+        b_hn = self.b_hh[2 * h :]
+        states = np.empty((t_len + 1, n, h), dtype=dtype)
+        states[0] = 0.0
+        # hidden[t] = [h W_hr | h W_hz | h W_hn + b_hn]; backward needs its n block.
+        hidden = np.empty((t_len if keep else 1, n, 3 * h), dtype=dtype)
+        with np.errstate(over="ignore"):  # exp(-a) = inf for a << 0 gives sigma = 1 / inf = 0, exactly
+            for t in range(t_len):
+                h_prev, h_new, gh = states[t], states[t + 1], hidden[t if keep else 0]
+                gates, n_t = rz[t], cand[t]
+                np.dot(h_prev, self.W_hh, out=gh)
+                np.subtract(gates, gh[:, : 2 * h], out=gates)  # -a_{r,z}
+                np.exp(gates, out=gates)
+                gates += 1.0
+                np.reciprocal(gates, out=gates)  # sigma(a) = 1 / (1 + exp(-a))
+                g_n = gh[:, 2 * h :]
+                g_n += b_hn
+                np.multiply(gates[:, :h], g_n, out=h_new)  # h_new as scratch for r * g_n
+                n_t += h_new
+                np.tanh(n_t, out=n_t)
+                np.subtract(h_prev, n_t, out=h_new)
+                h_new *= gates[:, h:]
+                h_new += n_t  # n + z (h - n) = (1 - z) n + z h
+        if keep:
+            self._cache = (x_tm, states, rz, cand, hidden)
+        return states
+
+    def forward(self, x):
+        """All hidden states ``(N, T, H)`` of the input ``(N, T, input_size)``, caching for :meth:`backward`.
+
+        The result is a transposed view of a time-major array (no copy).
+        """
+        return self._run(x, keep=True)[1:].transpose(1, 0, 2)
+
+    def predict(self, x):
+        """:meth:`forward` without keeping anything for a backward pass (inference)."""
+        return self._run(x, keep=False)[1:].transpose(1, 0, 2)
+
+    # ------------------------------------------------------------------ backward
+    def backward(self, grad_out, input_grad=True):
+        r"""BPTT: write the four ``grad_*`` arrays; return :math:`\partial L/\partial x` (N, T, input_size).
+
+        ``grad_out`` is :math:`\partial L/\partial h_t` for every output, shape ``(N, T, H)``;
+        ``input_grad=False`` skips the input gradient and returns None.
+        """
+        if self._cache is None:
+            raise ValueError("GRU.backward called before forward (predict keeps nothing to differentiate)")
+        x_tm, states, rz, cand, hidden = self._cache
+        t_len, n, h = states.shape[0] - 1, states.shape[1], self.hidden_size
+        grad_out = np.asarray(grad_out)
+        if grad_out.shape != (n, t_len, h):
+            raise ValueError(f"GRU.backward expects grad_out of shape {(n, t_len, h)}, got {grad_out.shape}")
+        dtype = states.dtype
+        grad_tm = grad_out.transpose(1, 0, 2)  # (T, N, H) view
+        r, z = rz[..., :h], rz[..., h:]
+        h_prev = states[:-1]
+        # coef[t] = d[a_r, a_z, g_n]/d h_t (the factors of delta_t), for all steps at once.
+        coef = np.empty((t_len, n, 3 * h), dtype=dtype)
+        c_r, c_z, c_n = coef[..., :h], coef[..., h : 2 * h], coef[..., 2 * h :]
+        one_minus_z = 1.0 - z
+        np.subtract(h_prev, cand, out=c_z)
+        c_z *= z
+        c_z *= one_minus_z  # (h - n) z (1 - z)
+        da_n = 1.0 - cand * cand
+        da_n *= one_minus_z  # (1 - z)(1 - n^2): d a_n / d h_t
+        np.multiply(da_n, hidden[..., 2 * h :], out=c_r)
+        c_r *= r
+        c_r *= 1.0 - r  # (1 - z)(1 - n^2) g_n r (1 - r)
+        np.multiply(da_n, r, out=c_n)  # (1 - z)(1 - n^2) r
+        # The recursion: delta_t = dL/dy_t + delta_{t+1} z_{t+1} + dgh_{t+1} W_hh^T.
+        deltas = np.empty((t_len, n, h), dtype=dtype)
+        grad_gh = np.empty((t_len, n, 3 * h), dtype=dtype)  # d[a_r, a_z, g_n], all steps
+        carry = np.zeros((n, h), dtype=dtype)
+        scratch = np.empty((n, h), dtype=dtype)
+        W_hh_T = self.W_hh.T
+        for t in range(t_len - 1, -1, -1):
+            delta = deltas[t]
+            np.add(carry, grad_tm[t], out=delta)
+            g = grad_gh[t].reshape(n, 3, h)
+            np.multiply(coef[t].reshape(n, 3, h), delta[:, None, :], out=g)
+            if t:
+                np.dot(grad_gh[t], W_hh_T, out=carry)
+                np.multiply(delta, z[t], out=scratch)
+                carry += scratch
+        # Parameter gradients: one product over all T * N rows each.
+        rows = t_len * n
+        grad_gh_2d = grad_gh.reshape(rows, 3 * h)
+        ones = np.ones(rows, dtype=dtype)
+        np.dot(h_prev.reshape(rows, h).T, grad_gh_2d, out=self.grad_W_hh)
+        np.dot(ones, grad_gh_2d, out=self.grad_b_hh)
+        grad_gi = grad_gh  # d[a_r, a_z, a_n]: r, z blocks are shared; a_n = delta * da_n
+        np.multiply(deltas, da_n, out=grad_gi[..., 2 * h :])
+        grad_gi_2d = grad_gi.reshape(rows, 3 * h)
+        np.dot(x_tm.T, grad_gi_2d, out=self.grad_W_ih)
+        np.dot(ones, grad_gi_2d, out=self.grad_b_ih)
+        if not input_grad:
+            return None
+        return np.dot(grad_gi_2d, self.W_ih.T).reshape(t_len, n, self.input_size).transpose(1, 0, 2)
+
+    def __repr__(self) -> str:
+        return f"GRU({self.input_size}, {self.hidden_size})"
+
+
+class LastStep(Layer):
+    """The last time step of a sequence: ``(N, T, H)`` -> ``(N, H)``.
+
+    Backward puts the gradient into the last step and zeros everywhere else.
+    """
+
+    def __init__(self):
+        self._shape = None
+
+    def forward(self, x):
+        x = np.asarray(x)
+        if x.ndim != 3 or x.shape[1] < 1:
+            raise ValueError(f"LastStep expects a sequence (N, T, H) with T >= 1, got shape {x.shape}")
+        self._shape, self._dtype = x.shape, x.dtype
+        return x[:, -1]
+
+    def predict(self, x):
+        x = np.asarray(x)
+        if x.ndim != 3 or x.shape[1] < 1:
+            raise ValueError(f"LastStep expects a sequence (N, T, H) with T >= 1, got shape {x.shape}")
+        return x[:, -1]
+
+    def backward(self, grad_out, input_grad=True):
+        if self._shape is None:
+            raise ValueError("LastStep.backward called before forward")
+        grad = np.zeros(self._shape, dtype=np.result_type(grad_out, self._dtype))
+        grad[:, -1] = grad_out
+        return grad
