@@ -283,6 +283,8 @@ def test_history_networks_bad_input():
         mlp.predict(np.zeros((N, T + 1, D)))
     with pytest.raises(ValueError, match="positive integer"):
         GRUQNet(D, 8, num_layers=0)
+    with pytest.raises(ValueError, match=r"network type 'gru' needs the keys \['obs_dim'\]"):
+        build_network({"type": "gru", "n_actions": 8})
 
 
 def _batch(rng, n, shape, n_actions):

@@ -446,6 +446,9 @@ def build_network(config: dict, seed=None) -> Network:
         from rlnav_edu.nn.recurrent import GRUQNet, HistoryMLP
 
         cls = GRUQNet if kind == "gru" else HistoryMLP
+        missing = [key for key in ("obs_dim", "n_actions") if key not in options]
+        if missing:
+            raise ValueError(f"network type {kind!r} needs the keys {missing} (got {sorted(config)})")
         return cls(seed=seed, dtype=dtype, **options)
     raise ValueError(
         f"network type must be 'mlp', 'two_stream', 'image', 'gru' or 'history_mlp', got {kind!r}"
