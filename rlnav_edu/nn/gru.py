@@ -120,6 +120,17 @@ class GRU(Layer):
         for name in self.param_names:
             setattr(self, "grad_" + name, np.zeros_like(getattr(self, name)))
         self._cache = None
+        self._workspace: dict[str, np.ndarray] = {}
+
+    def _buffer(self, name, shape, dtype):
+        """A scratch array kept between calls (fresh large arrays cost page faults on every call).
+
+        Only internal arrays live here: what :meth:`forward` returns is always a new array.
+        """
+        buffer = self._workspace.get(name)
+        if buffer is None or buffer.shape != shape or buffer.dtype != dtype:
+            buffer = self._workspace[name] = np.empty(shape, dtype=dtype)
+        return buffer
 
     # ------------------------------------------------------------------ forward
     def _check_input(self, x):
@@ -136,25 +147,33 @@ class GRU(Layer):
         n, t_len, _ = x.shape
         h = self.hidden_size
         dtype = self.W_ih.dtype
-        x_tm = np.ascontiguousarray(x.transpose(1, 0, 2)).reshape(t_len * n, self.input_size)
+        mode = "train" if keep else "predict"  # predict never overwrites what backward needs
+        x_tm = self._buffer(mode + "_x", (t_len, n, self.input_size), dtype)
+        np.copyto(x_tm, x.transpose(1, 0, 2))
+        x_tm = x_tm.reshape(t_len * n, self.input_size)
         # The input projections of all T steps, two products (contiguous blocks for the loop):
         # rz[t] holds -(x_t W_i{r,z} + b_i{r,z} + b_h{r,z}), then sigma(...) = [r_t | z_t] in place;
         # cand[t] holds x_t W_in + b_in, then n_t in place.
-        rz = np.dot(x_tm, self.W_ih[:, : 2 * h]).reshape(t_len, n, 2 * h)
+        rz = self._buffer(mode + "_rz", (t_len, n, 2 * h), dtype)
+        np.dot(x_tm, self.W_ih[:, : 2 * h], out=rz.reshape(t_len * n, 2 * h))
         rz += self.b_ih[: 2 * h] + self.b_hh[: 2 * h]
         np.negative(rz, out=rz)
-        cand = np.dot(x_tm, self.W_ih[:, 2 * h :]).reshape(t_len, n, h)
+        cand = self._buffer(mode + "_n", (t_len, n, h), dtype)
+        np.dot(x_tm, self.W_ih[:, 2 * h :], out=cand.reshape(t_len * n, h))
         cand += self.b_ih[2 * h :]
         b_hn = self.b_hh[2 * h :]
         states = np.empty((t_len + 1, n, h), dtype=dtype)
         states[0] = 0.0
         # hidden[t] = [h W_hr | h W_hz | h W_hn + b_hn]; backward needs its n block.
-        hidden = np.empty((t_len if keep else 1, n, 3 * h), dtype=dtype)
+        hidden = self._buffer(mode + "_hidden", (t_len if keep else 1, n, 3 * h), dtype)
         with np.errstate(over="ignore"):  # exp(-a) = inf for a << 0 gives sigma = 1 / inf = 0, exactly
             for t in range(t_len):
                 h_prev, h_new, gh = states[t], states[t + 1], hidden[t if keep else 0]
                 gates, n_t = rz[t], cand[t]
-                np.dot(h_prev, self.W_hh, out=gh)
+                if t:
+                    np.dot(h_prev, self.W_hh, out=gh)
+                else:  # h_0 = 0
+                    gh[...] = 0.0
                 np.subtract(gates, gh[:, : 2 * h], out=gates)  # -a_{r,z}
                 np.exp(gates, out=gates)
                 gates += 1.0
@@ -201,23 +220,28 @@ class GRU(Layer):
         r, z = rz[..., :h], rz[..., h:]
         h_prev = states[:-1]
         # coef[t] = d[a_r, a_z, g_n]/d h_t (the factors of delta_t), for all steps at once.
-        coef = np.empty((t_len, n, 3 * h), dtype=dtype)
+        coef = self._buffer("coef", (t_len, n, 3 * h), dtype)
         c_r, c_z, c_n = coef[..., :h], coef[..., h : 2 * h], coef[..., 2 * h :]
-        one_minus_z = 1.0 - z
+        one_minus = self._buffer("one_minus", (t_len, n, h), dtype)
+        np.subtract(1.0, z, out=one_minus)
         np.subtract(h_prev, cand, out=c_z)
         c_z *= z
-        c_z *= one_minus_z  # (h - n) z (1 - z)
-        da_n = 1.0 - cand * cand
-        da_n *= one_minus_z  # (1 - z)(1 - n^2): d a_n / d h_t
+        c_z *= one_minus  # (h - n) z (1 - z)
+        da_n = self._buffer("da_n", (t_len, n, h), dtype)
+        np.multiply(cand, cand, out=da_n)
+        np.subtract(1.0, da_n, out=da_n)
+        da_n *= one_minus  # (1 - z)(1 - n^2): d a_n / d h_t
         np.multiply(da_n, hidden[..., 2 * h :], out=c_r)
         c_r *= r
-        c_r *= 1.0 - r  # (1 - z)(1 - n^2) g_n r (1 - r)
+        np.subtract(1.0, r, out=one_minus)
+        c_r *= one_minus  # (1 - z)(1 - n^2) g_n r (1 - r)
         np.multiply(da_n, r, out=c_n)  # (1 - z)(1 - n^2) r
         # The recursion: delta_t = dL/dy_t + delta_{t+1} z_{t+1} + dgh_{t+1} W_hh^T.
-        deltas = np.empty((t_len, n, h), dtype=dtype)
-        grad_gh = np.empty((t_len, n, 3 * h), dtype=dtype)  # d[a_r, a_z, g_n], all steps
-        carry = np.zeros((n, h), dtype=dtype)
-        scratch = np.empty((n, h), dtype=dtype)
+        deltas = self._buffer("deltas", (t_len, n, h), dtype)
+        grad_gh = self._buffer("grad_gh", (t_len, n, 3 * h), dtype)  # d[a_r, a_z, g_n], all steps
+        carry = self._buffer("carry", (n, h), dtype)
+        carry[...] = 0.0
+        scratch = self._buffer("scratch", (n, h), dtype)
         W_hh_T = self.W_hh.T
         for t in range(t_len - 1, -1, -1):
             delta = deltas[t]
@@ -231,8 +255,10 @@ class GRU(Layer):
         # Parameter gradients: one product over all T * N rows each.
         rows = t_len * n
         grad_gh_2d = grad_gh.reshape(rows, 3 * h)
-        ones = np.ones(rows, dtype=dtype)
-        np.dot(h_prev.reshape(rows, h).T, grad_gh_2d, out=self.grad_W_hh)
+        ones = self._buffer("ones", (rows,), dtype)
+        ones[...] = 1.0
+        # h_0 = 0: the first step adds nothing to grad W_hh.
+        np.dot(h_prev[1:].reshape(rows - n, h).T, grad_gh_2d[n:], out=self.grad_W_hh)
         np.dot(ones, grad_gh_2d, out=self.grad_b_hh)
         grad_gi = grad_gh  # d[a_r, a_z, a_n]: r, z blocks are shared; a_n = delta * da_n
         np.multiply(deltas, da_n, out=grad_gi[..., 2 * h :])
