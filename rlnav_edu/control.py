@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 
 from rlnav_edu import collision
-from rlnav_edu.kinematics import wrap_angle_float
+from rlnav_edu.kinematics import diff_drive_exact, wrap_angle_float
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.planning import astar, smooth_path
 
-__all__ = ["AStarFollower", "PurePursuit"]
+__all__ = ["AStarFollower", "PredictedPose", "PurePursuit"]
 
 
 def _positive(owner: str, value, name: str, unit: str) -> float:
@@ -246,3 +246,59 @@ class AStarFollower:
     def __call__(self, info: dict[str, Any]) -> int:
         """The action for ``info["pose"]``."""
         return self.pursuit(info["pose"])
+
+
+class PredictedPose:
+    r"""Delay compensation for an operator: act on the pose the robot will have when the command lands.
+
+    With an actuation delay of ``k`` steps, a command chosen now is applied after the ``k``
+    pending ones. A Smith predictor (Smith 1957; in tele-operation, the predictive display
+    of Bejczy, Kim & Venema 1990) rolls the known pending commands through the motion model
+    and lets the controller answer the *predicted* state:
+
+    .. math::
+        \hat p_{t+k} = f(\dots f(f(p_t, u_{t-k}), u_{t-k+1}) \dots, u_{t-1}),
+
+    with :math:`f` the exact differential-drive arc
+    (:func:`~rlnav_edu.kinematics.diff_drive_exact`) of each pending command held for ``dt``
+    (collisions ignored: a prediction, not a simulation). ``info["pending_actions"]`` (from
+    :class:`~rlnav_edu.worlds.wrappers.DelayedAction`) holds the queue; without it (no delay)
+    the operator sees the pose as it is. The wrapped operator follows the protocol of
+    :class:`AStarFollower`: ``reset(info)`` and ``operator(info) -> action``.
+
+    Parameters
+    ----------
+    operator : AStarFollower or any object with ``reset(info)`` and ``__call__(info)``
+    commands : sequence of (v [m/s], ω [rad/s])
+        The world's discrete commands, in action order.
+    dt : float
+        Command duration [s].
+    """
+
+    def __init__(self, operator, commands: Sequence[tuple[float, float]], dt: float) -> None:
+        self.operator = operator
+        self.commands = [(float(v), float(w)) for v, w in commands]
+        self.dt = _positive("PredictedPose", dt, "dt", "s")
+
+    def predict(self, pose, pending: Sequence[int]) -> np.ndarray:
+        """The pose (x, y, θ) after the ``pending`` commands, from ``pose``."""
+        predicted = np.asarray(pose, dtype=float).reshape(3).copy()
+        for action in pending:
+            v, omega = self.commands[int(action)]
+            predicted = np.asarray(diff_drive_exact(predicted, v, omega, self.dt), dtype=float)
+        predicted[2] = wrap_angle_float(float(predicted[2]))
+        return predicted
+
+    def _predicted(self, info: dict[str, Any]) -> dict[str, Any]:
+        pending = info.get("pending_actions", ())
+        if not pending:
+            return info
+        out = dict(info)
+        out["pose"] = self.predict(info["pose"], pending)
+        return out
+
+    def reset(self, info: dict[str, Any]) -> None:
+        self.operator.reset(self._predicted(info))
+
+    def __call__(self, info: dict[str, Any]) -> int:
+        return self.operator(self._predicted(info))

@@ -384,7 +384,7 @@ class FrameStackReplay:
     were added. A transition whose oldest frame has been overwritten is dropped from the tail,
     so with many very short episodes fewer than ``capacity`` transitions may be held.
 
-    Memory: ``frame_capacity`` frames plus 2k int64 serials and 18 bytes of action, reward,
+    Memory: ``frame_capacity`` frames plus 2k int64 serials and 22 bytes of action, reward, discount,
     flags per transition; with the default ``frame_capacity = 1.1 capacity + 2k`` and
     ``4 x 48 x 64`` uint8 frames, 100,000 transitions take about 346 MB (a plain buffer:
     2.46 GB). :attr:`nbytes` reports it.
@@ -397,38 +397,42 @@ class FrameStackReplay:
         ``(k, *frame_shape)``.
     obs_dtype : numpy dtype, default uint8
     frame_capacity : int, optional
-        Frame slots (default ``capacity + capacity // 10 + 2k``).
+        Frame slots (default ``capacity + capacity // 10 + 2k + n_step - 1``).
     n_step : int, default 1
-        Only 1 is supported.
+        n-step transitions :math:`(s_t, a_t, G_{t:t+n}, s_{t+n})` with discount :math:`\gamma^n`
+        (shorter at episode ends), exactly as :class:`ReplayBuffer` stores them.
     gamma : float, default 0.99
-        Unused (kept for the common replay signature).
+        Only used to sum n-step returns.
     """
 
     def __init__(self, capacity, obs_shape, *, obs_dtype=np.uint8, frame_capacity=None, n_step=1, gamma=0.99):
         if capacity < 1:
             raise ValueError(f"capacity must be >= 1, got {capacity}")
-        if n_step != 1:
-            raise ValueError(f"FrameStackReplay supports n_step=1 only, got {n_step}")
+        if isinstance(n_step, bool) or int(n_step) != n_step or n_step < 1:
+            raise ValueError(f"FrameStackReplay: n_step must be an integer >= 1, got {n_step}")
         obs_shape = (int(obs_shape),) if np.isscalar(obs_shape) else tuple(int(s) for s in obs_shape)
         if len(obs_shape) < 2:
             raise ValueError(f"FrameStackReplay needs observations (k, *frame_shape), got shape {obs_shape}")
         self.capacity, self.obs_shape = int(capacity), obs_shape
         self.k, self.frame_shape = obs_shape[0], obs_shape[1:]
-        self.frame_capacity = (self.capacity + self.capacity // 10 + 2 * self.k if frame_capacity is None
+        self.n_step, self.gamma = int(n_step), float(gamma)
+        least = 2 * self.k + self.n_step - 1  # the frames of one open n-step window
+        self.frame_capacity = (self.capacity + self.capacity // 10 + least if frame_capacity is None
                                else int(frame_capacity))
-        if self.frame_capacity < 2 * self.k:
-            raise ValueError(f"frame_capacity must be >= 2k = {2 * self.k}, got {frame_capacity}")
-        self.n_step, self.gamma = 1, float(gamma)
+        if self.frame_capacity < least:
+            raise ValueError(f"frame_capacity must be >= 2k + n_step - 1 = {least}, got {frame_capacity}")
         self.frames = np.zeros((self.frame_capacity, *self.frame_shape), dtype=obs_dtype)
         self.frame_ids = np.zeros((self.capacity, 2 * self.k), dtype=np.int64)  # obs, then next_obs
         self.actions = np.zeros(self.capacity, dtype=np.int64)
         self.rewards = np.zeros(self.capacity, dtype=np.float32)
         self.terminated = np.zeros(self.capacity, dtype=bool)
+        self.discount = np.zeros(self.capacity, dtype=np.float32)
         self.pos = 0
         self.size = 0
         self.n_added = 0
         self.n_frames = 0  # frames written over the buffer's life (the next serial)
         self._last_next = None  # (array, serials) of the last next_obs
+        self._pending: list[tuple] = []  # the open n-step window: (obs serials, action, reward)
 
     def __len__(self) -> int:
         return self.size
@@ -436,7 +440,7 @@ class FrameStackReplay:
     @property
     def nbytes(self) -> int:
         """Bytes held by the buffer's arrays."""
-        arrays = (self.frames, self.frame_ids, self.actions, self.rewards, self.terminated)
+        arrays = (self.frames, self.frame_ids, self.actions, self.rewards, self.terminated, self.discount)
         return sum(a.nbytes for a in arrays)
 
     def _store_frame(self, frame) -> int:
@@ -468,6 +472,25 @@ class FrameStackReplay:
         else:
             next_ids = self._store_stack(next_obs)
         self._last_next = (next_obs.copy(), next_ids)
+        if self.n_step == 1:
+            self._store(obs_ids, action, reward, next_ids, terminated, self.gamma)
+            return
+        # n-step windows, as ReplayBuffer.add: emit when full, flush at an episode's end
+        self._pending.append((obs_ids, action, reward))
+        if terminated or truncated:
+            while self._pending:
+                self._emit(next_ids, bool(terminated))
+        elif len(self._pending) == self.n_step:
+            self._emit(next_ids, False)
+
+    def _emit(self, next_ids, terminated) -> None:
+        obs_ids, action, _ = self._pending[0]
+        rewards = [r for _, _, r in self._pending]
+        self._store(obs_ids, action, n_step_return(rewards, self.gamma), next_ids, terminated,
+                    self.gamma ** len(rewards))
+        self._pending.pop(0)
+
+    def _store(self, obs_ids, action, reward, next_ids, terminated, discount) -> None:
         # drop the oldest transitions whose frames have just been overwritten
         oldest_kept = self.n_frames - self.frame_capacity
         while self.size and self.frame_ids[(self.pos - self.size) % self.capacity].min() < oldest_kept:
@@ -478,6 +501,7 @@ class FrameStackReplay:
         self.actions[i] = action
         self.rewards[i] = reward
         self.terminated[i] = terminated
+        self.discount[i] = discount
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         self.n_added += 1
@@ -493,6 +517,9 @@ class FrameStackReplay:
         indices = (tail + offsets) % self.capacity
         slots = self.frame_ids[indices] % self.frame_capacity
         stacks = self.frames[slots]  # (B, 2k, *frame_shape)
-        return {"obs": stacks[:, : self.k], "actions": self.actions[indices],
-                "rewards": self.rewards[indices],
-                "next_obs": stacks[:, self.k :], "terminated": self.terminated[indices], "indices": indices}
+        batch = {"obs": stacks[:, : self.k], "actions": self.actions[indices],
+                 "rewards": self.rewards[indices],
+                 "next_obs": stacks[:, self.k :], "terminated": self.terminated[indices], "indices": indices}
+        if self.n_step > 1:
+            batch["discount"] = self.discount[indices]
+        return batch

@@ -143,3 +143,39 @@ def test_astar_follower_starts_next_to_a_wall(env, follower):
     # (3.0, 0.3): the disk fits but the planner's inflated grid blocks the cell; the plan snaps
     info = drive(env, follower, {"start": (3.0, 0.3, 0.0)})
     assert info["is_success"] and not info["collision"]
+
+
+def test_predicted_pose_is_the_pose_after_the_pending_commands_and_rescues_a_delayed_operator():
+    from rlnav_edu.control import PredictedPose
+    from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby
+    from rlnav_edu.worlds.wrappers import DelayedAction
+
+    world = HospitalLobby()
+    predictor = PredictedPose(None, world.commands, world.dt)
+    start = np.array(VERIFICATION_STARTS[0])
+    pending = (0, 4, 4, 2)
+    world.reset(seed=0, options={"start": start})
+    for action in pending:  # free space around the start: the world moves exactly as predicted
+        _, _, terminated, _, info = world.step(action)
+        assert not terminated
+    np.testing.assert_allclose(predictor.predict(start, pending), info["pose"], atol=1e-12)
+    np.testing.assert_array_equal(predictor.predict(start, ()), start)
+    # a 4-step delay: the plain operator's steering is late; the predicted one reaches B every time
+    outcomes = {}
+    for name in ("plain", "predicted"):
+        env = DelayedAction(HospitalLobby(), 4)
+        follower = AStarFollower(env.unwrapped.map, env.unwrapped.radius, env.unwrapped.commands)
+        operator = follower if name == "plain" else PredictedPose(follower, env.unwrapped.commands, 0.25)
+        reached = 0
+        for j in range(len(VERIFICATION_STARTS)):
+            obs, info = env.reset(seed=j, options={"verification": j})
+            operator.reset(info)
+            while True:
+                obs, _, terminated, truncated, info = env.step(operator(info))
+                if terminated or truncated:
+                    break
+            reached += info["is_success"]
+        outcomes[name] = reached
+    assert outcomes["predicted"] == len(VERIFICATION_STARTS)
+    with pytest.raises(ValueError, match="dt must be a positive number of s"):
+        PredictedPose(None, world.commands, 0.0)

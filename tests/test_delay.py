@@ -419,3 +419,37 @@ def test_teleop_link_pickles_mid_outage_and_continues_the_same():
         assert a[1:4] == b[1:4]
         assert {k: a[4][k] for k in ("controller", "applied_action", "command_age")} == \
             {k: b[4][k] for k in ("controller", "applied_action", "command_age")}
+
+
+# ====================================================================== PreviousAction
+def test_previous_action_appends_the_last_command_one_hot():
+    from rlnav_edu.worlds.wrappers import PreviousAction
+
+    env = PreviousAction(DelayedAction(gym.make("rlnav_edu/Nav-v0").unwrapped, 2))
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (27 + 5,) and env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs[27:], 0.0)  # no action yet
+    for action in (3, 1, 1, 4):
+        obs, *_ = env.step(action)
+        np.testing.assert_array_equal(obs[27:], np.eye(5)[action])  # the command chosen, not applied
+    with pytest.raises(TypeError, match="1-D Box"):
+        PreviousAction(gym.make("rlnav_edu/CliffWalking-v0"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(PreviousAction(gym.make("rlnav_edu/Nav-v0").unwrapped), skip_render_check=True)
+
+
+def test_previous_action_can_read_the_applied_command_from_info():
+    from rlnav_edu.worlds.wrappers import PreviousAction
+
+    class Applied(gym.Wrapper):  # reports a command other than the one passed, or None
+        def step(self, action):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            return obs, reward, terminated, truncated, {**info, "applied": None if action == 0 else 4 - action}
+
+    env = PreviousAction(Applied(gym.make("rlnav_edu/Nav-v0").unwrapped), info_key="applied")
+    env.reset(seed=0)
+    obs, *_ = env.step(1)
+    np.testing.assert_array_equal(obs[27:], np.eye(5)[3])
+    obs, *_ = env.step(0)
+    np.testing.assert_array_equal(obs[27:], 0.0)

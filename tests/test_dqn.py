@@ -390,3 +390,55 @@ def test_compute_targets_is_the_double_or_plain_target_and_can_be_overridden():
     q_before = agent.online.predict(next_obs)[np.arange(5), batch["actions"]]
     agent.update(batch)
     assert np.allclose(agent.td_error, q_before, atol=1e-6)  # regressed towards the overridden 0
+
+
+# ------------------------------------------------------------------ demonstrations (DQfD)
+def test_large_margin_loss_by_hand_and_by_central_differences():
+    from rlnav_edu.nn import large_margin_loss
+
+    q = np.array([[1.0, 0.5, 0.2], [0.0, 2.0, 1.0]])
+    loss, grad = large_margin_loss(q, np.array([0, 2]), margin=0.8)
+    # row 0: max(1.0, 0.5 + 0.8, 0.2 + 0.8) - 1.0 = 0.3; row 1: max(0.8, 2.8, 1.0) - 1.0 = 1.8
+    assert loss == pytest.approx((0.3 + 1.8) / 2)
+    np.testing.assert_allclose(grad, [[-0.5, 0.5, 0.0], [0.0, 0.5, -0.5]])
+    # zero once the expert's action wins by the margin, and so is its gradient
+    done, grad_done = large_margin_loss(np.array([[2.0, 1.0, 1.1]]), np.array([0]), margin=0.8)
+    assert done == 0.0 and not grad_done.any()
+    rng = np.random.default_rng(0)
+    q = rng.standard_normal((6, 4))
+    expert = rng.integers(4, size=6)
+    _, grad = large_margin_loss(q, expert, 0.5)
+    eps = 1e-6
+    numeric = np.zeros_like(q)
+    for index in np.ndindex(q.shape):
+        up, down = q.copy(), q.copy()
+        up[index] += eps
+        down[index] -= eps
+        numeric[index] = (large_margin_loss(up, expert, 0.5)[0] - large_margin_loss(down, expert, 0.5)[0]) / (2 * eps)
+    np.testing.assert_allclose(grad, numeric, atol=1e-8)
+    with pytest.raises(ValueError, match=r"q must be \(N, n_actions\)"):
+        large_margin_loss(q[0], expert)
+
+
+def test_demonstrations_are_kept_apart_mixed_into_minibatches_and_pull_the_greedy_action():
+    agent = DQN(3, 4, hidden=(16,), batch_size=16, demo_batch=6, learning_starts=0, seed=0, n_step=2)
+    rng = np.random.default_rng(1)
+    for t in range(40):  # the demonstrator always picks action 2
+        obs = rng.standard_normal(3)
+        agent.add_demonstration(obs, 2, 0.0, rng.standard_normal(3), terminated=t % 10 == 9)
+    assert len(agent.demos) == 40 and len(agent.replay) == 0 and agent.steps == 0
+    losses = agent.pretrain(300)
+    assert losses[-1] < losses[0]
+    probes = rng.standard_normal((50, 3))
+    assert np.mean(agent.q_values(probes).argmax(axis=1) == 2) > 0.9  # the margin made 2 greedy
+    for _ in range(20):
+        agent.replay.add(rng.standard_normal(3), 0, 1.0, rng.standard_normal(3), False)
+    batch = agent._sample(16)
+    assert batch["demo"].sum() == 6 and batch["obs"].shape == (16, 3) and "discount" in batch
+    assert (batch["actions"][batch["demo"]] == 2).all()
+    with pytest.raises(ValueError, match="demo_batch must be smaller than batch_size=16"):
+        DQN(3, 4, batch_size=16, demo_batch=16)
+    with pytest.raises(ValueError, match="need replay 'uniform' or 'frames'"):
+        DQN(3, 4, demo_batch=4, replay="prioritized")
+    with pytest.raises(ValueError, match="no demonstrations stored"):
+        DQN(3, 4).pretrain(5)

@@ -51,6 +51,24 @@ def test_samples_equal_a_plain_buffer_fed_the_same_steps(frames):
     assert stored.n_frames < 700 + frames * 80
 
 
+@pytest.mark.parametrize("n_step", [2, 5])
+def test_n_step_samples_equal_a_plain_n_step_buffer(n_step):
+    env = FrameStackObservation(LineTrackWorld(image_shape=(12, 16), pixel_noise=30.0, max_steps=40), 4)
+    steps = _rollout(env, 500, seed=1)  # several episodes: the windows flush at each end
+    shape = (4, 12, 16)
+    stored = FrameStackReplay(200, shape, n_step=n_step, gamma=0.9)
+    plain = ReplayBuffer(200, shape, obs_dtype=np.uint8, n_step=n_step, gamma=0.9)
+    for step in steps:
+        stored.add(*step)
+        plain.add(*step)
+    assert len(stored) == len(plain) == 200
+    _same_samples(stored, plain)
+    for k in range(3):
+        a, b = stored.sample(64, np.random.default_rng(k)), plain.sample(64, np.random.default_rng(k))
+        np.testing.assert_array_equal(a["discount"], b["discount"])
+    assert set(np.unique(stored.discount)) <= {np.float32(0.9**j) for j in range(1, n_step + 1)}
+
+
 def test_non_stacked_observations_are_stored_whole_and_exactly():
     rng = np.random.default_rng(3)
     stored = FrameStackReplay(50, (3, 2, 2), frame_capacity=60)
@@ -85,8 +103,11 @@ def test_100k_transitions_of_4x48x64_fit_in_400_mb():
 
 
 def test_frame_replay_errors():
-    with pytest.raises(ValueError, match="n_step"):
-        FrameStackReplay(10, (4, 2, 2), n_step=3)
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="n_step must be an integer >= 1"):
+            FrameStackReplay(10, (4, 2, 2), n_step=bad)
+    with pytest.raises(ValueError, match=r"frame_capacity must be >= 2k \+ n_step - 1 = 10"):
+        FrameStackReplay(10, (4, 2, 2), n_step=3, frame_capacity=9)
     with pytest.raises(ValueError, match="k, \\*frame_shape"):
         FrameStackReplay(10, 5)
     with pytest.raises(ValueError, match="shape"):

@@ -224,7 +224,7 @@ def test_build_network_round_trip():
         clone = net.clone()
         np.testing.assert_array_equal(clone.flat_params, net.flat_params)
     with pytest.raises(ValueError, match="network type"):
-        build_network({"type": "gru"})
+        build_network({"type": "lstm"})
 
 
 def test_sequential_of_layers():

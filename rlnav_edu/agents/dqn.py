@@ -38,7 +38,7 @@ from rlnav_edu.agents.base import Agent, load_npz, save_npz
 from rlnav_edu.agents.policies import argmax_random
 from rlnav_edu.agents.schedules import linear
 from rlnav_edu.nn.blas import BlasThreadLimit
-from rlnav_edu.nn.losses import LOSSES
+from rlnav_edu.nn.losses import LOSSES, large_margin_loss
 from rlnav_edu.nn.network import build_network
 from rlnav_edu.nn.optim import Adam, StepLR, clip_grad_norm
 from rlnav_edu.replay import CollisionReplay, FrameStackReplay, PrioritizedReplay, ReplayBuffer
@@ -192,6 +192,15 @@ class DQN(Agent):
     obs_dtype : numpy dtype name, optional
         The dtype observations are kept in (and stored in the replay): default the network's
         (float32); ``"uint8"`` keeps camera frames as bytes (the image network scales them).
+    demo_batch : int, default 0
+        Samples of every minibatch drawn from the demonstrations
+        (:meth:`add_demonstration`; DQfD, Hester et al. 2018, keeps them apart and never
+        overwrites them). 0: demonstrations, if any, are never sampled.
+    demo_margin : float, default 0.8
+        Margin :math:`m` of the large-margin loss on demonstrated states
+        (:func:`~rlnav_edu.nn.losses.large_margin_loss`; Hester et al.'s 0.8).
+    demo_weight : float, default 1.0
+        Weight :math:`\lambda_E` of that loss (0: demonstrations are plain transitions).
     blas_threads : int or None, default 1
         BLAS threads while an episode runs (from ``start`` to ``end``; restored after):
         at these matrix sizes one thread is fastest and several are 10-20x slower on a
@@ -232,6 +241,9 @@ class DQN(Agent):
         lr_decay=None,
         blas_threads=1,
         obs_dtype=None,
+        demo_batch=0,
+        demo_margin=0.8,
+        demo_weight=1.0,
     ):
         if isinstance(obs_dim, tuple | list):
             self.obs_shape = tuple(_positive_int("obs_dim entry", d) for d in obs_dim)
@@ -272,6 +284,18 @@ class DQN(Agent):
         self.replay_kwargs = dict(replay_kwargs or {})
         self.lr_decay = None if lr_decay is None else (int(lr_decay[0]), float(lr_decay[1]))
         self.blas_threads = None if blas_threads is None else _positive_int("blas_threads", blas_threads)
+        self.demo_batch = _positive_int("demo_batch", demo_batch, 0)
+        if self.demo_batch >= self.batch_size:
+            raise ValueError(f"DQN: demo_batch must be smaller than batch_size={self.batch_size}, "
+                             f"got {demo_batch}")
+        if self.demo_batch and replay not in ("uniform", "frames"):
+            raise ValueError(f"DQN: demonstrations (demo_batch > 0) need replay 'uniform' or 'frames', "
+                             f"got {replay!r}")
+        if not (math.isfinite(demo_margin) and demo_margin >= 0 and math.isfinite(demo_weight)
+                and demo_weight >= 0):
+            raise ValueError(f"DQN: need demo_margin >= 0 and demo_weight >= 0, got {demo_margin}, "
+                             f"{demo_weight}")
+        self.demo_margin, self.demo_weight = float(demo_margin), float(demo_weight)
         self._blas_limit = None  # created at the first episode (holds library handles)
 
         master = np.random.default_rng(seed)
@@ -299,6 +323,7 @@ class DQN(Agent):
         self.optimizer = Adam([self.online.flat_params], lr=self.lr)
         self.scheduler = None if self.lr_decay is None else StepLR(self.optimizer, *self.lr_decay)
         self.replay = self._make_replay()
+        self.demos = None  # the demonstration store, made by the first add_demonstration
 
         self.steps = 0  # environment steps seen (all counts are in these)
         self.updates = 0  # gradient steps taken
@@ -322,6 +347,50 @@ class DQN(Agent):
         cls = kinds.get(self.replay_kind, ReplayBuffer)
         return cls(self.buffer_size, self.obs_shape, n_step=self.n_step, gamma=self.gamma,
                    obs_dtype=self.obs_dtype, **kwargs)
+
+    def add_demonstration(self, obs, action, reward, next_obs, terminated, truncated=False) -> None:
+        """Store one demonstrated transition (a scripted operator's, a human's) apart from the replay.
+
+        Demonstrations live in their own memory of the replay's kind (``buffer_size`` of them,
+        the same n-step returns), which the agent's own steps never overwrite; every minibatch
+        then holds ``demo_batch`` of them, on which the large-margin loss pulls the greedy
+        action towards the demonstrator's (DQfD, Hester et al. 2018). They do not count as
+        agent steps.
+        """
+        if self.demos is None:
+            kind = FrameStackReplay if self.replay_kind == "frames" else ReplayBuffer
+            self.demos = kind(self.buffer_size, self.obs_shape, n_step=self.n_step, gamma=self.gamma,
+                              obs_dtype=self.obs_dtype)
+        self.demos.add(np.asarray(obs, dtype=self.obs_dtype), action, reward,
+                       np.asarray(next_obs, dtype=self.obs_dtype), terminated, truncated)
+
+    def _sample(self, batch_size: int) -> dict[str, np.ndarray]:
+        """A minibatch: ``batch_size - demo_batch`` from the replay, ``demo_batch`` demonstrations
+        (``batch["demo"]`` marks them); all from the replay when there are none."""
+        n_demo = self.demo_batch if self.demos is not None and len(self.demos) else 0
+        if n_demo == 0 or len(self.replay) == 0:
+            if len(self.replay) == 0 and n_demo:
+                batch = self.demos.sample(batch_size, self.rng)
+                batch["demo"] = np.ones(batch_size, dtype=bool)
+                return batch
+            return self.replay.sample(batch_size, self.rng)
+        own = self.replay.sample(batch_size - n_demo, self.rng)
+        demo = self.demos.sample(n_demo, self.rng)
+        batch = {key: np.concatenate([own[key], demo[key]]) for key in own if key != "indices" and key in demo}
+        batch["demo"] = np.concatenate([np.zeros(batch_size - n_demo, dtype=bool), np.ones(n_demo, dtype=bool)])
+        return batch
+
+    def pretrain(self, updates: int) -> list[float]:
+        """DQfD's pre-training phase: ``updates`` gradient steps on demonstrations alone (TD and
+        margin losses), before the agent acts. Returns the losses."""
+        if self.demos is None or len(self.demos) == 0:
+            raise ValueError("DQN.pretrain: no demonstrations stored (call add_demonstration first)")
+        losses = []
+        for _ in range(_positive_int("updates", updates, 0)):
+            batch = self.demos.sample(self.batch_size, self.rng)
+            batch["demo"] = np.ones(self.batch_size, dtype=bool)
+            losses.append(self.update(batch)["loss"])
+        return losses
 
     def current_epsilon(self) -> float:
         """ε after :attr:`steps` environment steps (linear schedule)."""
@@ -374,6 +443,12 @@ class DQN(Agent):
         loss, grad_taken = self._loss(q_taken, target, weights=batch.get("weights"))
         grad_q = np.zeros_like(q)
         grad_q[rows, actions] = grad_taken
+        demo = batch.get("demo")
+        if demo is not None and self.demo_weight > 0 and demo.any():
+            # DQfD: J = J_DQ + lambda_E J_E, J_E averaged over the batch's demonstrated states
+            margin, grad_margin = large_margin_loss(q[demo], actions[demo], self.demo_margin)
+            loss = loss + self.demo_weight * margin
+            grad_q[demo] += self.demo_weight * grad_margin
         self.online.backward(grad_q, input_grad=False)
         grads = [self.online.flat_grads]
         if self.max_grad_norm is not None:
@@ -388,7 +463,7 @@ class DQN(Agent):
         return {"loss": float(loss), "q_mean": float(q_taken.mean())}
 
     def _train_step(self) -> None:
-        batch = self.replay.sample(self.batch_size, self.rng)
+        batch = self._sample(self.batch_size) if self.demo_batch else self.replay.sample(self.batch_size, self.rng)
         info = self.update(batch)
         if self.replay_kind == "prioritized":
             self.replay.update_priorities(batch["indices"], self.td_error)
@@ -480,6 +555,9 @@ class DQN(Agent):
             "lr_decay": None if self.lr_decay is None else list(self.lr_decay),
             "blas_threads": self.blas_threads,
             "obs_dtype": self._obs_dtype_name,
+            "demo_batch": self.demo_batch,
+            "demo_margin": self.demo_margin,
+            "demo_weight": self.demo_weight,
         }
 
     def save(self, path: str | os.PathLike) -> Path:

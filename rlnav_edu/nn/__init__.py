@@ -23,7 +23,7 @@ from rlnav_edu.nn.layers import (
     relu_backward,
     relu_forward,
 )
-from rlnav_edu.nn.losses import LOSSES, huber_loss, mse_loss
+from rlnav_edu.nn.losses import LOSSES, huber_loss, large_margin_loss, mse_loss
 from rlnav_edu.nn.network import MLP, Network, Sequential, TwoStreamNet, build_network
 from rlnav_edu.nn.optim import SGD, Adam, Optimizer, RMSProp, StepLR, clip_grad_norm, flush_subnormals
 from rlnav_edu.nn.recurrent import GRUQNet, HistoryMLP
@@ -61,6 +61,7 @@ __all__ = [
     "flush_subnormals",
     "grad_check",
     "huber_loss",
+    "large_margin_loss",
     "linear_backward",
     "linear_forward",
     "mse_loss",

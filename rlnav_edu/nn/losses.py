@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LOSSES", "huber_loss", "mse_loss"]
+__all__ = ["LOSSES", "huber_loss", "large_margin_loss", "mse_loss"]
 
 
 def _check(pred, target, weights):
@@ -91,6 +91,53 @@ def huber_loss(pred, target, delta=1.0, weights=None):
         return np.dot(clipped.reshape(-1), linear_part) / diff.size, grad
     grad *= weights
     return np.dot((weights * clipped).reshape(-1), linear_part) / diff.size, grad
+
+
+def large_margin_loss(q, expert_actions, margin=0.8):
+    r"""The large-margin classification loss of DQfD (Hester et al. 2018, eq. 2) and its gradient.
+
+    On a demonstrated state :math:`s` with the demonstrator's action :math:`a_E`:
+
+    .. math::
+        J_E(s) = \max_a \bigl[Q(s, a) + \ell(a_E, a)\bigr] - Q(s, a_E), \qquad
+        \ell(a_E, a) = \begin{cases} 0 & a = a_E \\ m & a \ne a_E \end{cases}
+
+    It is zero once :math:`Q(s, a_E)` beats every other action by at least the margin
+    :math:`m`, so the greedy policy copies the demonstrator there and the TD loss sets
+    the values. :math:`L = \frac1N \sum_i J_E(s_i)`; the (sub)gradient is
+    :math:`+\frac1N` at the maximising action :math:`a^*_i` and :math:`-\frac1N` at
+    :math:`a_{E,i}` (they cancel when :math:`a^*_i = a_{E,i}`). Ties of the max go to the
+    lowest action index.
+
+    Parameters
+    ----------
+    q : ndarray, shape (N, n_actions)
+        :math:`Q(s_i, \cdot)`.
+    expert_actions : ndarray of int, shape (N,)
+    margin : float, default 0.8 (Hester et al.'s value)
+
+    Returns
+    -------
+    loss : scalar of ``q.dtype``
+    grad : ndarray like ``q``, :math:`\partial L / \partial Q`
+    """
+    q = np.asarray(q)
+    expert = np.asarray(expert_actions)
+    if q.ndim != 2 or expert.shape != (q.shape[0],):
+        raise ValueError(f"large_margin_loss: q must be (N, n_actions) and expert_actions (N,), got "
+                         f"{q.shape} and {expert.shape}")
+    if not margin >= 0:
+        raise ValueError(f"large_margin_loss: margin must be >= 0, got {margin}")
+    n = q.shape[0]
+    rows = np.arange(n)
+    augmented = q + np.asarray(margin, dtype=q.dtype)
+    augmented[rows, expert] = q[rows, expert]
+    best = np.argmax(augmented, axis=1)
+    loss = (augmented[rows, best] - q[rows, expert]).sum() / max(n, 1)
+    grad = np.zeros_like(q)
+    np.add.at(grad, (rows, best), 1.0 / n)
+    np.add.at(grad, (rows, expert), -1.0 / n)
+    return q.dtype.type(loss), grad
 
 
 LOSSES = {"huber": huber_loss, "mse": mse_loss}

@@ -60,13 +60,13 @@ import pandas as pd
 from gymnasium.wrappers import FrameStackObservation
 
 from rlnav_edu.agents.dqn import DQN
-from rlnav_edu.control import AStarFollower
+from rlnav_edu.control import AStarFollower, PredictedPose
 from rlnav_edu.experiments import learning_episode
 from rlnav_edu.planning import distance_field
 from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby, held_out_trips
-from rlnav_edu.worlds.wrappers import DelayedAction, LinkOutages, TeleopLink
+from rlnav_edu.worlds.wrappers import DelayedAction, LinkOutages, PreviousAction, TeleopLink
 
 __all__ = [
     "AGENT",
@@ -138,7 +138,7 @@ NETWORKS = ("mlp", "history", "gru")
 AGENT: dict = {
     "double": True,
     "lr": 5e-4,
-    "gamma": 0.99,
+    "gamma": 0.97,
     "batch_size": 64,
     "buffer_size": 100_000,
     "learning_starts": 1_000,
@@ -147,6 +147,10 @@ AGENT: dict = {
     "epsilon": (0.5, 0.05, 10_000),
     "loss": "huber",
     "max_grad_norm": 10.0,
+    "n_step": 4,
+    "demo_batch": 16,
+    "demo_margin": 0.8,
+    "demo_weight": 1.0,
 }
 
 
@@ -188,6 +192,10 @@ class S0Config:
         of up to 15 s).
     stale_after : float
         Age [s] after which an operator command is stale (the shared mode hands over).
+    previous_action : bool
+        The history and GRU networks see each observation with the one-hot of the command
+        chosen before it (:class:`~rlnav_edu.worlds.wrappers.PreviousAction`), so their
+        8-step window holds the 4 pending commands of the delay block.
     """
 
     steps: int = 40_000
@@ -197,6 +205,7 @@ class S0Config:
     eval_trips: int = 50
     trials: int = 3
     demo_trips: int = 20
+    pretrain_updates: int = 1_000
     outage_trips: int = 50
     seeds: int = 5
     check_seed: int = 5_003
@@ -207,6 +216,7 @@ class S0Config:
     history_hidden: tuple = (128, 128)
     outages: dict = field(default_factory=lambda: {"max_outage": 15.0, "first_at": 8.0, "mean_gap": 60.0})
     stale_after: float = 1.0
+    previous_action: bool = True
 
     def __post_init__(self) -> None:
         for name in ("steps", "check_every", "check_trips", "eval_trips", "trials", "outage_trips", "seeds"):
@@ -258,6 +268,8 @@ def make_env(setting: str, config: S0Config = FULL):
     if delay:
         env = DelayedAction(env, delay, augment=augment)
     if network != "mlp":
+        if config.previous_action:
+            env = PreviousAction(env)
         env = FrameStackObservation(env, HISTORY, padding_type="zero")
     return env
 
@@ -295,6 +307,14 @@ def operator_for(env) -> AStarFollower:
     """The scripted operator / A* baseline of ``env``'s lobby (its map, footprint and commands)."""
     world = env.unwrapped
     return AStarFollower(world.map, world.radius, world.commands, dt=world.dt)
+
+
+def demonstrator_for(env) -> PredictedPose:
+    """The operator of the demonstrations: :func:`operator_for` behind a Smith predictor
+    (:class:`~rlnav_edu.control.PredictedPose`), which steers from the pose the robot will
+    have once the pending commands have run (the plain operator under the 4-step delay)."""
+    world = env.unwrapped
+    return PredictedPose(operator_for(env), world.commands, world.dt)
 
 
 # ==================================================================== driving
@@ -398,7 +418,7 @@ def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
     as the learner would store it (S0's "teleoperator-based generated data"; kept, not weighted:
     no margin loss). Returns the number of transitions added.
     """
-    operator = _Operator(operator_for(env))
+    operator = _Operator(demonstrator_for(env))
     added = 0
     for k in range(trips):
         obs, info = env.reset(seed=seed + k)
@@ -406,7 +426,7 @@ def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
         while True:
             action = operator(obs, info)
             next_obs, reward, terminated, truncated, info = env.step(action)
-            agent.replay.add(obs, action, reward, next_obs, terminated, truncated)
+            agent.add_demonstration(obs, action, reward, next_obs, terminated, truncated)
             added += 1
             obs = next_obs
             if terminated or truncated:
@@ -441,6 +461,8 @@ def train_learner(setting: str, seed: int, config: S0Config):
     tick = time.perf_counter()
     env.reset(seed=seed)
     n_demo = demonstrations(agent, env, config.demo_trips, config.demo_seed + 100 * seed)
+    if n_demo and config.pretrain_updates:
+        agent.pretrain(config.pretrain_updates)
     train_s = time.perf_counter() - tick
     check_set = _check_set(config)
     best = (-1.0, 0, agent.online.flat_params.copy())
@@ -470,6 +492,8 @@ def _outage_env(mode: str, config: S0Config, history: bool):
     outages = LinkOutages(**config.outages)
     env = TeleopLink(env, operator_for(env), mode=mode, outages=outages, stale_after=config.stale_after)
     if history:
+        if config.previous_action:  # the command the robot applied (None while it stood still)
+            env = PreviousAction(env, info_key="applied_action")
         env = FrameStackObservation(env, HISTORY, padding_type="zero")
     return env
 

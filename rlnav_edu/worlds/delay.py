@@ -26,7 +26,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "TeleopLink"]
+__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "PreviousAction", "TeleopLink"]
 
 #: The modes of :class:`TeleopLink`: what the robot does while the operator's command is stale.
 TELEOP_MODES = ("stop", "hold", "shared")
@@ -174,6 +174,57 @@ class DelayedAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         info = dict(info)
         info["pending_actions"] = self.pending_actions
         return self._observation(obs), reward, terminated, truncated, info
+
+
+class PreviousAction(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    r"""Append the one-hot of the action chosen at the previous step to each observation.
+
+    :math:`o'_t = (o_t, \mathbb 1[a_{t-1}])`, zeros at a reset (no action yet). The input of a
+    recurrent Q-network in most recurrent RL (R2D2, Kapturowski et al. 2019, feeds the previous
+    action and reward): a window of the last ``n`` such observations then holds the agent's
+    last ``n`` commands, so with an actuation delay of ``k <= n`` steps (:class:`DelayedAction`,
+    inside this wrapper) the pending queue can be read from the window, and memory makes the
+    delayed problem Markov again, as the augmented state does.
+
+    ``Box(low, high, (d,))`` observations become ``(d + n_actions,)`` float32 (entries in [0, 1]
+    appended); the action space must be ``Discrete``. With ``info_key`` (e.g. ``"applied_action"``
+    of :class:`TeleopLink`) the command is read from the step's ``info`` instead, zeros where it
+    is None (the robot stood still).
+    """
+
+    def __init__(self, env: gym.Env, *, info_key: str | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, info_key=info_key)
+        super().__init__(env)
+        self.info_key = info_key
+        inner = env.observation_space
+        if not isinstance(env.action_space, spaces.Discrete):
+            raise TypeError(f"PreviousAction needs a Discrete action space, got {env.action_space}")
+        if not isinstance(inner, spaces.Box) or len(inner.shape) != 1:
+            raise TypeError(f"PreviousAction needs a 1-D Box observation space, got {inner}")
+        self.n_actions = int(env.action_space.n)
+        self._start = int(env.action_space.start)
+        self._dtype = np.result_type(inner.dtype, np.float32)
+        low = np.concatenate([inner.low.astype(self._dtype), np.zeros(self.n_actions, self._dtype)])
+        high = np.concatenate([inner.high.astype(self._dtype), np.ones(self.n_actions, self._dtype)])
+        self.observation_space = spaces.Box(low, high, dtype=self._dtype)
+        self._last = np.zeros(self.n_actions, self._dtype)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._last = np.zeros(self.n_actions, self._dtype)
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action):
+        chosen = _discrete_action(self.action_space, action, "PreviousAction.step")
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if self.info_key is not None:
+            chosen = info.get(self.info_key)
+        self._last = np.zeros(self.n_actions, self._dtype)
+        if chosen is not None:
+            self._last[int(chosen) - self._start] = 1.0
+        return self.observation(obs), reward, terminated, truncated, info
+
+    def observation(self, observation):
+        return np.concatenate([np.asarray(observation, dtype=self._dtype), self._last])
 
 
 # ====================================================================== link outages

@@ -39,9 +39,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from rlnav_edu.worlds.delay import TELEOP_MODES, DelayedAction, LinkOutages, TeleopLink
+from rlnav_edu.worlds.delay import TELEOP_MODES, DelayedAction, LinkOutages, PreviousAction, TeleopLink
 
-__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "NavObservationReducer", "OneHotObservation",
+__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "NavObservationReducer", "OneHotObservation", "PreviousAction",
            "QuantizedNavObservation", "SectorNavObservation", "TeleopLink", "quantized_nav", "sector_nav"]
 
 TWO_PI = 2.0 * math.pi
