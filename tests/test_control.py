@@ -168,10 +168,10 @@ def test_predicted_pose_is_the_pose_after_the_pending_commands_and_rescues_a_del
         operator = follower if name == "plain" else PredictedPose(follower, env.unwrapped.commands, 0.25)
         reached = 0
         for j in range(len(VERIFICATION_STARTS)):
-            obs, info = env.reset(seed=j, options={"verification": j})
+            _, info = env.reset(seed=j, options={"verification": j})
             operator.reset(info)
             while True:
-                obs, _, terminated, truncated, info = env.step(operator(info))
+                _, _, terminated, truncated, info = env.step(operator(info))
                 if terminated or truncated:
                     break
             reached += info["is_success"]

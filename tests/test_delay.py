@@ -445,7 +445,8 @@ def test_previous_action_can_read_the_applied_command_from_info():
     class Applied(gym.Wrapper):  # reports a command other than the one passed, or None
         def step(self, action):
             obs, reward, terminated, truncated, info = self.env.step(action)
-            return obs, reward, terminated, truncated, {**info, "applied": None if action == 0 else 4 - action}
+            applied = None if action == 0 else 4 - action
+            return obs, reward, terminated, truncated, {**info, "applied": applied}
 
     env = PreviousAction(Applied(gym.make("rlnav_edu/Nav-v0").unwrapped), info_key="applied")
     env.reset(seed=0)

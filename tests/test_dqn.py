@@ -414,7 +414,8 @@ def test_large_margin_loss_by_hand_and_by_central_differences():
         up, down = q.copy(), q.copy()
         up[index] += eps
         down[index] -= eps
-        numeric[index] = (large_margin_loss(up, expert, 0.5)[0] - large_margin_loss(down, expert, 0.5)[0]) / (2 * eps)
+        difference = large_margin_loss(up, expert, 0.5)[0] - large_margin_loss(down, expert, 0.5)[0]
+        numeric[index] = difference / (2 * eps)
     np.testing.assert_allclose(grad, numeric, atol=1e-8)
     with pytest.raises(ValueError, match=r"q must be \(N, n_actions\)"):
         large_margin_loss(q[0], expert)

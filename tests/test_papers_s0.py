@@ -1,4 +1,4 @@
-"""Seed S0's experiment (rlnav_edu.papers.s0_telepresence): settings, agents, demonstrations, the quick run."""
+"""Seed S0's experiment (rlnav_edu.papers.s0_telepresence): settings, agents, demonstrations, quick run."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ def test_envs_and_agents_fit_each_other(setting):
     obs, _ = env.reset(seed=0)
     network, delay, augment = s0.learner(setting)
     base = 30  # 24 beams, Nav-v0's goal vector (3), the local goal (3)
-    width = base + (delay * 8 if augment else 0)
+    width = base + (delay * 8 if augment else 0) + (8 if network != "mlp" else 0)  # + the last command
     assert obs.shape == ((s0.HISTORY, width) if network != "mlp" else (width,))
     assert agent.q_values(obs).shape == (8,)
     assert agent.double and agent.tau == s0.AGENT["tau"]
@@ -54,14 +54,14 @@ def test_demonstrations_fill_the_replay_with_the_operators_trips():
     env = s0.make_env(setting, s0.QUICK)
     agent = s0.make_agent(setting, 0, env, s0.QUICK)
     added = s0.demonstrations(agent, env, 2, seed=5)
-    assert added == len(agent.replay) > 0
-    batch = agent.replay.sample(8, np.random.default_rng(0))
-    assert batch["obs"].shape == (8, s0.HISTORY, 30)
-    # the replay's windows are the ones the env produced: consecutive windows share 7 observations
-    i = int(batch["indices"][0])
-    np.testing.assert_array_equal(batch["obs"][0][1:], batch["next_obs"][0][:-1])
+    assert added == len(agent.demos) > 0 and len(agent.replay) == 0  # kept apart from the agent's own
+    assert isinstance(agent.demos, FrameStackReplay)
+    batch = agent.demos.sample(8, np.random.default_rng(0))
+    assert batch["obs"].shape == (8, s0.HISTORY, 38)  # 30 values and the previous command, one-hot
+    # 4-step windows: s_t and s_{t+4} share 4 of their 8 observations (or the trip ended sooner)
+    full = batch["discount"] == np.float32(s0.AGENT["gamma"] ** 4)
+    np.testing.assert_array_equal(batch["obs"][full][:, 4:], batch["next_obs"][full][:, :4])
     assert agent.steps == 0  # demonstrations are data, not steps of the agent
-    assert i >= 0
 
 
 def test_a_star_drive_scores_its_trips_and_spl():

@@ -376,8 +376,9 @@ class DQN(Agent):
             return self.replay.sample(batch_size, self.rng)
         own = self.replay.sample(batch_size - n_demo, self.rng)
         demo = self.demos.sample(n_demo, self.rng)
-        batch = {key: np.concatenate([own[key], demo[key]]) for key in own if key != "indices" and key in demo}
-        batch["demo"] = np.concatenate([np.zeros(batch_size - n_demo, dtype=bool), np.ones(n_demo, dtype=bool)])
+        batch = {key: np.concatenate([own[key], demo[key]])
+                 for key in own if key != "indices" and key in demo}
+        batch["demo"] = np.arange(batch_size) >= batch_size - n_demo
         return batch
 
     def pretrain(self, updates: int) -> list[float]:
@@ -463,7 +464,10 @@ class DQN(Agent):
         return {"loss": float(loss), "q_mean": float(q_taken.mean())}
 
     def _train_step(self) -> None:
-        batch = self._sample(self.batch_size) if self.demo_batch else self.replay.sample(self.batch_size, self.rng)
+        if self.demo_batch:
+            batch = self._sample(self.batch_size)
+        else:
+            batch = self.replay.sample(self.batch_size, self.rng)
         info = self.update(batch)
         if self.replay_kind == "prioritized":
             self.replay.update_priorities(batch["indices"], self.td_error)

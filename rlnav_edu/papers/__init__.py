@@ -13,7 +13,8 @@ from rlnav_edu.papers.report import SUMMARY_COLUMNS, Report, summary_row
 __all__ = ["SUMMARY_COLUMNS", "SYSTEMS", "Report", "get_system", "summary_row"]
 
 #: Short id -> module name under ``rlnav_edu.papers``.
-SYSTEMS: dict[str, str] = {"s0": "s0_telepresence", "s1": "s1_greenhouse", "s2": "s2_docking", "s3": "s3_line_tracking",
+SYSTEMS: dict[str, str] = {"s0": "s0_telepresence", "s1": "s1_greenhouse", "s2": "s2_docking",
+                          "s3": "s3_line_tracking",
                           "s4": "s4_sarsa_navigation"}
 
 

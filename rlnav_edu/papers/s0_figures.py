@@ -11,7 +11,8 @@ __all__ = ["make_figures", "plot_checks", "plot_headline", "plot_trips"]
 
 _BLOCKS = (
     ("trips (no delay)", ("astar", "ddqn", "history-ddqn", "gru-ddqn")),
-    ("4-step actuation delay", ("ddqn-delay4", "ddqn-augmented-delay4", "history-ddqn-delay4", "gru-ddqn-delay4")),
+    ("4-step actuation delay",
+     ("ddqn-delay4", "ddqn-augmented-delay4", "history-ddqn-delay4", "gru-ddqn-delay4")),
     ("link outages up to 15 s", ("teleop-live", "teleop-stop", "teleop-hold", "shared")),
 )
 
@@ -26,7 +27,7 @@ def plot_headline(summary: pd.DataFrame, metric: str = "success", ax=None):
     labels, positions = [], []
     x = 0.0
     colours = plt.get_cmap("tab10")
-    for b, (block, settings) in enumerate(_BLOCKS):
+    for b, (_, settings) in enumerate(_BLOCKS):
         present = [s for s in settings if s in rows.index]
         for setting in present:
             row = rows.loc[setting]
@@ -80,7 +81,8 @@ def plot_trips(trajectories: pd.DataFrame, grid_map, goal, settings=("astar", "d
         elif len(mine):
             mine = mine[mine["seed"] == mine["seed"].min()]
         for n, (_, trip) in enumerate(mine.groupby("trip", sort=True)):
-            ax.plot(trip["x"], trip["y"], color=colours(k), lw=1.3, alpha=0.85, label=setting if n == 0 else None)
+            ax.plot(trip["x"], trip["y"], color=colours(k), lw=1.3, alpha=0.85,
+                    label=setting if n == 0 else None)
             ax.scatter(trip["x"].iloc[0], trip["y"].iloc[0], color=colours(k), s=14, zorder=3)
             if trip["outcome"].iloc[0] == "collision":
                 ax.scatter(trip["x"].iloc[-1], trip["y"].iloc[-1], marker="x", color="red", s=30, zorder=4)

@@ -1,4 +1,4 @@
-r"""Seed S0 rebuilt: a telepresence robot crosses a hospital lobby, with and without delay (``rlnav-edu reproduce s0``).
+r"""Seed S0 rebuilt: a telepresence robot crosses a hospital lobby under delay (``rlnav-edu reproduce s0``).
 
 S0 drives a telepresence robot from the main entrance A of a hospital lobby to a
 patient ward B (8 static 4 x 4 ft obstacles) with three controllers: A*, a Double
@@ -62,8 +62,8 @@ from gymnasium.wrappers import FrameStackObservation
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.control import AStarFollower, PredictedPose
 from rlnav_edu.experiments import learning_episode
-from rlnav_edu.planning import distance_field
 from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
+from rlnav_edu.planning import distance_field
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby, held_out_trips
 from rlnav_edu.worlds.wrappers import DelayedAction, LinkOutages, PreviousAction, TeleopLink
@@ -198,10 +198,10 @@ class S0Config:
         8-step window holds the 4 pending commands of the delay block.
     """
 
-    steps: int = 40_000
-    check_every: int = 4_000
-    check_from: int = 8_000
-    check_trips: int = 12
+    steps: int = 50_000
+    check_every: int = 5_000
+    check_from: int = 15_000
+    check_trips: int = 20
     eval_trips: int = 50
     trials: int = 3
     demo_trips: int = 20
@@ -242,7 +242,7 @@ QUICK = S0Config(
     outage_trips=2,
     seeds=2,
     world={"max_steps": 40},
-    agent={**AGENT, "learning_starts": 100, "batch_size": 16},
+    agent={**AGENT, "learning_starts": 100, "batch_size": 16, "demo_batch": 4},
     gru={"hidden_size": 16, "num_layers": 2, "fc": 16, "dropout": 0.0},
     history_hidden=(32,),
 )
@@ -449,7 +449,8 @@ def _geometry(config: S0Config) -> dict:
 
 
 def _score(env, act, starts: np.ndarray, seed: int) -> float:
-    return float(np.mean([drive(env, act, {"start": s}, seed=seed + i)["success"] for i, s in enumerate(starts)]))
+    return float(np.mean([drive(env, act, {"start": start}, seed=seed + i)["success"]
+                          for i, start in enumerate(starts)]))
 
 
 def train_learner(setting: str, seed: int, config: S0Config):
@@ -475,7 +476,8 @@ def train_learner(setting: str, seed: int, config: S0Config):
         episode_return, info = learning_episode(agent, env)
         train_s += time.perf_counter() - tick
         episode += 1
-        curve.append((episode, agent.steps, bool(info["is_success"]), bool(info["collision"]), episode_return))
+        curve.append((episode, agent.steps, bool(info["is_success"]), bool(info["collision"]),
+                      episode_return))
         if agent.steps >= next_check or agent.steps >= config.steps:
             score = _score(check_env, greedy, check_set, 10_000)
             checks.append((agent.steps, score))
@@ -502,8 +504,8 @@ def outage_trips(mode: str, seed: int, config: S0Config, act=None, history: bool
     """The held-out trips of the outage block in ``mode`` ("live", "stop", "hold", "shared");
     the outage schedule of trip ``i`` comes from seed ``seed`` (paired across modes)."""
     link_mode = "stop" if mode == "live" else mode
-    config_used = config if mode != "live" else replace(config, outages={**config.outages, "mean_gap": math.inf,
-                                                                                   "first_at": None})
+    live = {**config.outages, "mean_gap": math.inf, "first_at": None}
+    config_used = config if mode != "live" else replace(config, outages=live)
     env = _outage_env(link_mode, config_used, history)
     act = act if act is not None else (lambda obs, info: 0)  # the wrapper ignores it unless shared
     rows = []
@@ -588,6 +590,7 @@ def per_seed_metrics(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     if len(table4):
         grouped = table4.groupby(["setting", "seed"])
         frame["success_table4"] = grouped["success"].mean()
+        frame["n_table4"] = grouped["success"].size()
         ok = table4[table4["success"]].groupby(["setting", "seed"])
         frame["trip_length_m_table4"] = ok["trip_length_m"].mean()
         frame["trip_time_s_table4"] = ok["trip_time_s"].mean()
@@ -641,8 +644,9 @@ def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
         for metric in metrics:
             if metric == "train_s" and setting not in LEARNED:
                 continue
-            bounds = (0.0, 1.0) if metric in ("success", "collision", "spl", "success_table4") else (0.0, None)
-            count = 0 if metric == "train_s" else (len(VERIFICATION_STARTS) * 3 if metric.endswith("table4")
+            rate = metric in ("success", "collision", "spl", "success_table4")
+            bounds = (0.0, 1.0) if rate else (0.0, None)
+            count = 0 if metric == "train_s" else (int(mine["n_table4"].iloc[0]) if metric.endswith("table4")
                                                    else n_eval)
             rows.append(summary_row(SYSTEM, setting, metric, mine[metric].to_numpy(dtype=float),
                                     paper=PAPER.get((setting, metric)), n_eval=count, wall_s=wall_s,
@@ -689,7 +693,7 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
              "ddqn-augmented-delay4")
     jobs = [(setting, seed) for setting in order for seed in seed_list]
     jobs += [("astar", seed_list[0])]
-    jobs += [(setting, seed) for setting in ("teleop-live", "teleop-stop", "teleop-hold") for seed in seed_list]
+    jobs += [(setting, seed) for setting in OUTAGE_SETTINGS[:-1] for seed in seed_list]
     bar = progress_bar(len(jobs), progress, SYSTEM)
     started = time.perf_counter()
     outputs = run_jobs(run_one, jobs, config, executor=executor, bar=bar)
@@ -709,7 +713,8 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
                            for o in ordered for s, v in o["checks"]],
                           columns=["setting", "seed", "step", "success"])
     summary = summarize(results, runs_all)
-    trajectories = pd.concat([o["trajectories"] for o in ordered if len(o["trajectories"])], ignore_index=True)
+    trajectories = pd.concat([o["trajectories"] for o in ordered if len(o["trajectories"])],
+                             ignore_index=True)
     figures = make_figures(summary, results, checks, trajectories, config)
     meta = pd.DataFrame([{"key": "total_wall_s", "value": total_s},
                          {"key": "config", "value": repr(asdict(config))}])
@@ -728,7 +733,8 @@ def load_committed(directory: str | Path | None = None) -> dict[str, pd.DataFram
     """The committed full run: ``summary`` (from summary.json) and the CSV tables that exist."""
     directory = committed_dir() if directory is None else Path(directory)
     if not (directory / "summary.json").is_file():
-        raise FileNotFoundError(f"{directory}: no summary.json; run `rlnav-edu reproduce s0 --out {directory}`")
+        raise FileNotFoundError(f"{directory}: no summary.json; run "
+                                f"`rlnav-edu reproduce s0 --out {directory}`")
     out = {"summary": load_summary(directory / "summary.json")}
     for name in ("results", "runs", "curves", "checks", "differences", "trajectories"):
         if (directory / f"{name}.csv").is_file():

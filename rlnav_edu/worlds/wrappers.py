@@ -41,7 +41,8 @@ from gymnasium import spaces
 
 from rlnav_edu.worlds.delay import TELEOP_MODES, DelayedAction, LinkOutages, PreviousAction, TeleopLink
 
-__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "NavObservationReducer", "OneHotObservation", "PreviousAction",
+__all__ = ["TELEOP_MODES", "DelayedAction", "LinkOutages", "NavObservationReducer", "OneHotObservation",
+           "PreviousAction",
            "QuantizedNavObservation", "SectorNavObservation", "TeleopLink", "quantized_nav", "sector_nav"]
 
 TWO_PI = 2.0 * math.pi
