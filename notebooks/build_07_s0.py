@@ -38,13 +38,13 @@ or hyper-parameters; `docs/papers.md` (section S0) lists what we chose. The worl
 code(r"""
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 
-from rlnav_edu.control import AStarFollower, PredictedPose
 from rlnav_edu.nn import large_margin_loss
 from rlnav_edu.papers import s0_telepresence as s0
 from rlnav_edu.papers.s0_figures import plot_trips
 from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby
-from rlnav_edu.worlds.wrappers import DelayedAction, PreviousAction
+from rlnav_edu.worlds.wrappers import DelayedAction
 
 lobby = HospitalLobby()
 obs, info = lobby.reset(seed=0, options={"verification": 0})
@@ -70,9 +70,8 @@ operator = s0._Operator(s0.operator_for(lobby))
 trips = drive_all(lobby, operator, [{"verification": j} for j in range(len(VERIFICATION_STARTS))])
 for j, trip in enumerate(trips):
     print(f"verification trip {j}: {'goal' if trip['success'] else 'failure'}, "
-          f"{trip['trip_length_m']:.2f} m in {trip['trip_time_s']:.1f} s (shortest {trip['shortest_m']:.2f} m)")
-import pandas as pd  # noqa: E402
-
+          f"{trip['trip_length_m']:.2f} m in {trip['trip_time_s']:.1f} s "
+          f"(shortest {trip['shortest_m']:.2f} m)")
 table = pd.DataFrame([{"setting": "astar", "seed": 0, "trip": j, "outcome": "goal", "step": k, "x": x, "y": y}
                       for j, trip in enumerate(trips) for k, (x, y) in enumerate(trip["trajectory"])])
 fig, ax = plt.subplots(figsize=(7, 5))
@@ -182,7 +181,7 @@ if committed is not None:
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
     plot_trips(committed["trajectories"], lobby.map, lobby.goal_xy,
                settings=("astar", "ddqn", "gru-ddqn", "gru-ddqn-delay4"), seed=0, ax=ax)
-    ax.set_title("verification trips of each controller (seed 0)", fontsize=9);
+    ax.set_title("verification trips of each controller (seed 0)", fontsize=9)
 """),
 ]
 nb.cells.extend(cells)

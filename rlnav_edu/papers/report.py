@@ -22,8 +22,8 @@ import pandas as pd
 from rlnav_edu._io import atomic_write as _atomic_write
 from rlnav_edu.stats import mean_ci
 
-__all__ = ["SUMMARY_COLUMNS", "Report", "load_summary", "progress_bar", "render_table", "resolve_seeds",
-           "run_jobs", "summary_row", "update_table"]
+__all__ = ["SUMMARY_COLUMNS", "Report", "committed_dir", "load_committed", "load_summary", "progress_bar",
+           "render_table", "resolve_seeds", "run_jobs", "summary_row", "update_table"]
 
 #: The columns of every summary frame, in order.
 SUMMARY_COLUMNS = ["system", "setting", "metric", "paper", "ours", "ci_low", "ci_high",
@@ -195,6 +195,29 @@ def load_summary(path: str | Path) -> pd.DataFrame:
         raise ValueError(f"{path}: expected a JSON list of summary rows (objects)")
     frame = pd.DataFrame.from_records(records, columns=SUMMARY_COLUMNS)
     return frame.astype({c: float for c in ("paper", "ours", "ci_low", "ci_high", "wall_s")})
+
+
+def committed_dir(system: str) -> Path:
+    """``docs/papers/<system>`` of the source tree: where a system's full run is committed."""
+    return Path(__file__).resolve().parents[2] / "docs" / "papers" / system
+
+
+def load_committed(system: str, directory: str | Path | None = None,
+                   tables: Iterable[str] = ("results",)) -> dict[str, pd.DataFrame]:
+    """A committed full run: ``summary`` (from summary.json) and those of ``tables`` (CSV) that exist.
+
+    ``directory`` defaults to :func:`committed_dir`; a FileNotFoundError says which command
+    writes it when there is no summary.
+    """
+    directory = committed_dir(system) if directory is None else Path(directory)
+    if not (directory / "summary.json").is_file():
+        raise FileNotFoundError(f"{directory}: no summary.json; run "
+                                f"`rlnav-edu reproduce {system} --out {directory}`")
+    out = {"summary": load_summary(directory / "summary.json")}
+    for name in tables:
+        if (directory / f"{name}.csv").is_file():
+            out[name] = pd.read_csv(directory / f"{name}.csv")
+    return out
 
 
 def _number(value: float, digits: int = 3) -> str:

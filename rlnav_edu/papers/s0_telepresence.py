@@ -62,7 +62,8 @@ from gymnasium.wrappers import FrameStackObservation
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.control import AStarFollower, PredictedPose
 from rlnav_edu.experiments import learning_episode
-from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
+from rlnav_edu.papers import report
+from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby, held_out_trips
@@ -726,20 +727,13 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
 # ==================================================================== committed results
 def committed_dir() -> Path:
     """``docs/papers/s0`` of the source tree: the full run's committed outputs."""
-    return Path(__file__).resolve().parents[2] / "docs" / "papers" / SYSTEM
+    return report.committed_dir(SYSTEM)
 
 
 def load_committed(directory: str | Path | None = None) -> dict[str, pd.DataFrame]:
     """The committed full run: ``summary`` (from summary.json) and the CSV tables that exist."""
-    directory = committed_dir() if directory is None else Path(directory)
-    if not (directory / "summary.json").is_file():
-        raise FileNotFoundError(f"{directory}: no summary.json; run "
-                                f"`rlnav-edu reproduce s0 --out {directory}`")
-    out = {"summary": load_summary(directory / "summary.json")}
-    for name in ("results", "runs", "curves", "checks", "differences", "trajectories"):
-        if (directory / f"{name}.csv").is_file():
-            out[name] = pd.read_csv(directory / f"{name}.csv")
-    return out
+    names = ("results", "runs", "curves", "checks", "differences", "trajectories")
+    return report.load_committed(SYSTEM, directory, names)
 
 
 def with_budget(config: S0Config, **changes) -> S0Config:

@@ -49,7 +49,8 @@ import pandas as pd
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.experiments import learning_episode
 from rlnav_edu.nn.network import TwoStreamNet
-from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
+from rlnav_edu.papers import report
+from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
 from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.greenhouse import Greenhouse, held_out_pairs
@@ -787,21 +788,13 @@ def run(
 # ==================================================================== committed results
 def committed_dir() -> Path:
     """``docs/papers/s1`` of the source tree: the full run's committed outputs."""
-    return Path(__file__).resolve().parents[2] / "docs" / "papers" / SYSTEM
+    return report.committed_dir(SYSTEM)
 
 
 def load_committed(directory: str | Path | None = None) -> dict[str, pd.DataFrame]:
     """The committed full run: ``summary`` (from summary.json) and the CSV tables that exist."""
-    directory = committed_dir() if directory is None else Path(directory)
-    if not (directory / "summary.json").is_file():
-        raise FileNotFoundError(
-            f"{directory}: no summary.json; run `rlnav-edu reproduce s1 --out {directory}`"
-        )
-    out = {"summary": load_summary(directory / "summary.json")}
-    for name in ("results", "runs", "curves", "checks", "differences", "walls", "trajectories"):
-        if (directory / f"{name}.csv").is_file():
-            out[name] = pd.read_csv(directory / f"{name}.csv")
-    return out
+    names = ("results", "runs", "curves", "checks", "differences", "walls", "trajectories")
+    return report.load_committed(SYSTEM, directory, names)
 
 
 def with_budget(config: S1Config, **changes) -> S1Config:

@@ -50,7 +50,8 @@ from rlnav_edu.agents.policies import argmax_random, epsilon_greedy
 from rlnav_edu.agents.tabular import QLearning, Sarsa
 from rlnav_edu.experiments import train
 from rlnav_edu.features import FeatureMap, TileCoder
-from rlnav_edu.papers.report import Report, load_summary, progress_bar, resolve_seeds, run_jobs, summary_row
+from rlnav_edu.papers import report
+from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.worlds.rooms import SquareRoom
 from rlnav_edu.worlds.wrappers import TWO_PI, QuantizedNavObservation, SectorNavObservation
 
@@ -622,17 +623,9 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
 # ==================================================================== committed results
 def committed_dir() -> Path:
     """``docs/papers/s4`` of the source tree: the full run's committed outputs."""
-    return Path(__file__).resolve().parents[2] / "docs" / "papers" / SYSTEM
+    return report.committed_dir(SYSTEM)
 
 
 def load_committed(directory: str | Path | None = None) -> dict[str, pd.DataFrame]:
     """The committed full run: ``summary`` (from summary.json), ``results``, ``curves``, ``runs``."""
-    directory = committed_dir() if directory is None else Path(directory)
-    if not (directory / "summary.json").is_file():
-        raise FileNotFoundError(f"{directory}: no summary.json; run "
-                                f"`rlnav-edu reproduce s4 --out {directory}`")
-    out = {"summary": load_summary(directory / "summary.json")}
-    for name in ("results", "curves", "runs"):
-        if (directory / f"{name}.csv").is_file():
-            out[name] = pd.read_csv(directory / f"{name}.csv")
-    return out
+    return report.load_committed(SYSTEM, directory, ("results", "curves", "runs"))

@@ -24,7 +24,13 @@ from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap
 from rlnav_edu.planning import _blocked_cells, distance_field
 from rlnav_edu.worlds._checks import positive
-from rlnav_edu.worlds.local_goal import clearance_table, local_goal_table, shared_map, snap_table
+from rlnav_edu.worlds.local_goal import (
+    clearance_table,
+    draw_local_goal,
+    local_goal_table,
+    shared_map,
+    snap_table,
+)
 from rlnav_edu.worlds.nav import ACTION_SETS, NavReward, NavWorld
 
 __all__ = [
@@ -537,13 +543,4 @@ class HospitalLobby(NavWorld):
     def render(self):
         """NavWorld's frame with the local goal drawn as an orange dot."""
         frame = super().render()
-        if frame is None:
-            return None
-        scale = frame.shape[0] // self.map.n_rows
-        x0, _, _, y1 = self.map.extent
-        pixels = scale / self.map.resolution
-        col = (self.local_goal[0] - x0) * pixels
-        row = (y1 - self.local_goal[1]) * pixels
-        rr, cc = np.mgrid[0 : frame.shape[0], 0 : frame.shape[1]]
-        frame[np.hypot(rr + 0.5 - row, cc + 0.5 - col) <= max(2.0, 0.06 * pixels)] = (240, 140, 30)
-        return frame
+        return None if frame is None else draw_local_goal(frame, self.map, self.local_goal)

@@ -18,7 +18,20 @@ from rlnav_edu import collision
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.planning import _blocked_cells, descent_steps
 
-__all__ = ["clearance_table", "local_goal_table", "shared_map", "snap_table"]
+__all__ = ["clearance_table", "draw_local_goal", "local_goal_table", "shared_map", "snap_table"]
+
+
+def draw_local_goal(frame: np.ndarray, grid_map: OccupancyMap, local_goal) -> np.ndarray:
+    """Draw ``local_goal`` (x, y) [m] as an orange dot on a :func:`~rlnav_edu.worlds.nav.render_frame`
+    frame of ``grid_map`` (in place; returned)."""
+    scale = frame.shape[0] // grid_map.n_rows
+    x0, _, _, y1 = grid_map.extent
+    pixels = scale / grid_map.resolution
+    col = (local_goal[0] - x0) * pixels
+    row = (y1 - local_goal[1]) * pixels
+    rr, cc = np.mgrid[0 : frame.shape[0], 0 : frame.shape[1]]
+    frame[np.hypot(rr + 0.5 - row, cc + 0.5 - col) <= max(2.0, 0.06 * pixels)] = (240, 140, 30)
+    return frame
 
 
 def snap_table(grid_map: OccupancyMap, radius: float) -> np.ndarray:
