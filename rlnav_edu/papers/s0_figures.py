@@ -31,8 +31,9 @@ def plot_headline(summary: pd.DataFrame, metric: str = "success", ax=None):
         present = [s for s in settings if s in rows.index]
         for setting in present:
             row = rows.loc[setting]
-            low = row["ours"] - row["ci_low"] if math.isfinite(row["ci_low"]) else 0.0
-            high = row["ci_high"] - row["ours"] if math.isfinite(row["ci_high"]) else 0.0
+            spread = row["n_seeds"] > 1  # one seed (A*, deterministic): no interval to draw
+            low = row["ours"] - row["ci_low"] if spread and math.isfinite(row["ci_low"]) else 0.0
+            high = row["ci_high"] - row["ours"] if spread and math.isfinite(row["ci_high"]) else 0.0
             ax.bar(x, row["ours"], yerr=[[max(low, 0.0)], [max(high, 0.0)]], capsize=3, color=colours(b),
                    width=0.8)
             labels.append(setting)
@@ -87,7 +88,7 @@ def plot_trips(trajectories: pd.DataFrame, grid_map, goal, settings=("astar", "d
             if trip["outcome"].iloc[0] == "collision":
                 ax.scatter(trip["x"].iloc[-1], trip["y"].iloc[-1], marker="x", color="red", s=30, zorder=4)
     ax.scatter([goal[0]], [goal[1]], marker="*", color="gold", edgecolor="k", s=160, zorder=5, label="B")
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=4, frameon=False)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=5, frameon=False)
     return ax
 
 
@@ -107,7 +108,7 @@ def make_figures(summary, results, checks, trajectories, config) -> dict:
         plot_checks(checks, ax=ax)
     trips, ax = plt.subplots(figsize=(7.0, 5.5))
     if len(trajectories):
-        plot_trips(trajectories, env.map, np.asarray(env.goal_xy), ax=ax)
+        plot_trips(trajectories, env.map, np.asarray(env.goal), ax=ax)
     times, ax = plt.subplots(figsize=(7.5, 3.6))
     plot_headline(summary, metric="trip_time_s", ax=ax)
     return {"headline": headline, "check_curves": curves, "trips": trips, "trip_times": times}
