@@ -66,7 +66,7 @@ def drive_all(env, act, options_list):
     return [s0.drive(env, act, options, seed=k, record=True) for k, options in enumerate(options_list)]
 
 
-operator = s0._Operator(s0.operator_for(lobby))
+operator = s0.OperatorPolicy(s0.operator_for(lobby))
 trips = drive_all(lobby, operator, [{"verification": j} for j in range(len(VERIFICATION_STARTS))])
 for j, trip in enumerate(trips):
     print(f"verification trip {j}: {'goal' if trip['success'] else 'failure'}, "
@@ -113,7 +113,7 @@ outcomes = {}
 for name in ("plain operator", "with Smith predictor"):
     env = DelayedAction(HospitalLobby(), 4)
     follower = s0.operator_for(env)
-    act = s0._Operator(follower if name == "plain operator" else s0.demonstrator_for(env))
+    act = s0.OperatorPolicy(follower if name == "plain operator" else s0.demonstrator_for(env))
     trips = [s0.drive(env, act, {"trip": i}, seed=i) for i in range(12)]
     outcomes[name] = (np.mean([t["success"] for t in trips]), np.mean([t["collision"] for t in trips]))
 for name, (success, collided) in outcomes.items():

@@ -66,7 +66,7 @@ def test_demonstrations_fill_the_replay_with_the_operators_trips():
 
 def test_a_star_drive_scores_its_trips_and_spl():
     env = s0.HospitalLobby()
-    frame = s0.evaluate_trips(env, s0._Operator(s0.operator_for(env)),
+    frame = s0.evaluate_trips(env, s0.OperatorPolicy(s0.operator_for(env)),
                               s0.with_budget(s0.QUICK, eval_trips=3, trials=1, world={}), record=2)
     assert list(frame["set"]) == ["held-out"] * 3 + ["table4"] * len(VERIFICATION_STARTS)
     assert frame["success"].all() and not frame["collision"].any()

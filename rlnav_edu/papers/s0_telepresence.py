@@ -80,6 +80,8 @@ __all__ = [
     "QUICK",
     "SETTINGS",
     "SYSTEM",
+    "GreedyPolicy",
+    "OperatorPolicy",
     "S0Config",
     "committed_dir",
     "demonstrations",
@@ -367,8 +369,8 @@ def shortest_paths(world) -> np.ndarray:
     return table
 
 
-class _Greedy:
-    """``act(obs, info)`` of a trained agent: its greedy action."""
+class GreedyPolicy:
+    """``act(obs, info)`` of a trained agent, for :func:`drive`: its greedy action."""
 
     def __init__(self, agent: DQN) -> None:
         self.agent = agent
@@ -377,8 +379,9 @@ class _Greedy:
         return self.agent.greedy(obs)
 
 
-class _Operator:
-    """``act(obs, info)`` of the scripted operator (it reads the pose in ``info``)."""
+class OperatorPolicy:
+    """``act(obs, info)`` of a scripted operator, for :func:`drive` (it reads the pose in ``info``;
+    ``reset(info)`` plans the trip)."""
 
     def __init__(self, follower: AStarFollower) -> None:
         self.follower = follower
@@ -419,7 +422,7 @@ def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
     as the learner would store it (S0's "teleoperator-based generated data"; kept, not weighted:
     no margin loss). Returns the number of transitions added.
     """
-    operator = _Operator(demonstrator_for(env))
+    operator = OperatorPolicy(demonstrator_for(env))
     added = 0
     for k in range(trips):
         obs, info = env.reset(seed=seed + k)
@@ -471,7 +474,7 @@ def train_learner(setting: str, seed: int, config: S0Config):
     next_check = max(config.check_from, config.check_every)
     env.reset(seed=seed)
     episode = 0
-    greedy = _Greedy(agent)
+    greedy = GreedyPolicy(agent)
     while agent.steps < config.steps:
         tick = time.perf_counter()
         episode_return, info = learning_episode(agent, env)
@@ -534,15 +537,16 @@ def run_one(setting: str, seed: int, config: S0Config = FULL) -> dict[str, Any]:
     trajectories = pd.DataFrame()
     if setting == "astar":
         env = HospitalLobby(**config.world)
-        results = evaluate_trips(env, _Operator(operator_for(env)), config, record=len(VERIFICATION_STARTS))
+        operator = OperatorPolicy(operator_for(env))
+        results = evaluate_trips(env, operator, config, record=len(VERIFICATION_STARTS))
         frames.append(results.assign(setting=setting))
     elif setting in LEARNED:
         agent, env, checks, curve_rows, train_s, extra = train_learner(setting, seed, config)
         parameters = int(agent.online.flat_params.size)
-        results = evaluate_trips(env, _Greedy(agent), config, record=len(VERIFICATION_STARTS))
+        results = evaluate_trips(env, GreedyPolicy(agent), config, record=len(VERIFICATION_STARTS))
         frames.append(results.assign(setting=setting))
         if setting == "gru-ddqn":
-            shared = outage_trips("shared", seed, config, _Greedy(agent), history=True)
+            shared = outage_trips("shared", seed, config, GreedyPolicy(agent), history=True)
             frames.append(shared.assign(setting="shared"))
     else:
         mode = setting.removeprefix("teleop-")
