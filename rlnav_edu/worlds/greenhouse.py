@@ -22,7 +22,7 @@ from rlnav_edu.kinematics import A4WD1, wrap_angle_float
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap
 from rlnav_edu.planning import _blocked_cells, distance_field
-from rlnav_edu.worlds._checks import positive
+from rlnav_edu.worlds._checks import non_negative, positive
 from rlnav_edu.worlds.local_goal import clearance_table, draw_local_goal, local_goal_table, snap_table
 from rlnav_edu.worlds.local_goal import shared_map as _shared_map
 from rlnav_edu.worlds.nav import ACTION_SETS, NavReward, NavWorld
@@ -308,13 +308,9 @@ class Greenhouse(NavWorld):
         self.min_path_distance = float(min_path_distance)
         if not math.isfinite(self.min_path_distance) or self.min_path_distance < 0:
             raise ValueError(f"Greenhouse: min_path_distance must be >= 0 m, got {min_path_distance!r}")
-        progress = float(progress)
-        if not math.isfinite(progress) or progress < 0:
-            raise ValueError(f"Greenhouse: progress must be a finite number >= 0 [1/m], got {progress!r}")
+        progress = non_negative("Greenhouse", progress, "progress", "a finite number >= 0 [1/m]")
         self.progress = progress
-        margin = float(margin)
-        if not math.isfinite(margin) or margin < 0:
-            raise ValueError(f"Greenhouse: margin must be a clearance >= 0 m, got {margin!r}")
+        margin = non_negative("Greenhouse", margin, "margin", "a clearance >= 0 m")
         self.margin = margin
         #: The planner's inflation [m]: the footprint plus the safety margin.
         self.plan_radius = self.radius + margin

@@ -23,7 +23,7 @@ from rlnav_edu.kinematics import wrap_angle_float
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap
 from rlnav_edu.planning import _blocked_cells, distance_field
-from rlnav_edu.worlds._checks import positive
+from rlnav_edu.worlds._checks import non_negative, positive
 from rlnav_edu.worlds.local_goal import (
     clearance_table,
     draw_local_goal,
@@ -362,13 +362,9 @@ class HospitalLobby(NavWorld):
                          goal_tolerance=goal_tolerance, min_goal_distance=0.0, max_steps=max_steps,
                          reward=reward, render_mode=render_mode)
         self.look_ahead = positive("HospitalLobby", look_ahead, "look_ahead", "m")
-        margin = float(margin)
-        if not math.isfinite(margin) or margin < 0:
-            raise ValueError(f"HospitalLobby: margin must be a clearance >= 0 m, got {margin!r}")
+        margin = non_negative("HospitalLobby", margin, "margin", "a clearance >= 0 m")
         self.margin = margin
-        progress = float(progress)
-        if not math.isfinite(progress) or progress < 0:
-            raise ValueError(f"HospitalLobby: progress must be a finite number >= 0 [1/m], got {progress!r}")
+        progress = non_negative("HospitalLobby", progress, "progress", "a finite number >= 0 [1/m]")
         self.progress = progress
         #: The planner's inflation [m]: the footprint plus the safety margin.
         self.plan_radius = self.radius + margin

@@ -14,12 +14,12 @@ The map has 0.05 m cells; the free interior is exactly ``[0, 4] x [0, 4]`` m (wa
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from rlnav_edu.maps import OccupancyMap
+from rlnav_edu.worlds._checks import non_negative
 from rlnav_edu.worlds.nav import NavWorld
 
 __all__ = ["BOX_CENTRES", "BOX_SIZE", "EVAL_SEED", "N_EVAL_PAIRS", "OBSTACLES", "ROOM_SIZE", "SquareRoom",
@@ -197,9 +197,7 @@ class SquareRoom(NavWorld):
         self.obstacles = obstacles
         self.layout_seed = int(layout_seed)
         super().__init__(square_room_map(obstacles, self.layout_seed), **kwargs)
-        progress = float(progress)
-        if not math.isfinite(progress) or progress < 0:
-            raise ValueError(f"SquareRoom: progress must be a finite number >= 0 [1/m], got {progress!r}")
+        progress = non_negative("SquareRoom", progress, "progress", "a finite number >= 0 [1/m]")
         self.progress = progress
         self._eval_pairs = held_out_pairs(obstacles, self.layout_seed) if eval_pairs else None
         self._distance = 0.0

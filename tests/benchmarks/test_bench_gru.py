@@ -19,24 +19,9 @@ torch = pytest.importorskip("torch")
 
 from rlnav_edu.nn import GRU  # noqa: E402
 from tests.benchmarks.test_bench_dqn import _report  # noqa: E402
-
-try:  # single-threaded BLAS for numpy, as torch.set_num_threads(1) for torch
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover - optional
-    threadpool_limits = None
+from tests.benchmarks.test_bench_two_stream import _single_thread  # noqa: E402, F401  (autouse: 1 thread)
 
 BATCH, STEPS, INPUT, HIDDEN = 64, 8, 30, 64
-
-
-@pytest.fixture(autouse=True)
-def _single_thread():
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    limiter = threadpool_limits(limits=1) if threadpool_limits is not None else None
-    yield
-    if limiter is not None:
-        limiter.restore_original_limits()
-    torch.set_num_threads(previous)
 
 
 def _data(seed=0):
