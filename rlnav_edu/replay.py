@@ -84,6 +84,11 @@ class ReplayBuffer:
 
     def add(self, obs, action, reward, next_obs, terminated, truncated=False) -> None:
         """Store one environment step. ``truncated`` (a time limit) only matters for n-step windows."""
+        self._window(obs, action, reward, next_obs, terminated, truncated)
+
+    def _window(self, obs, action, reward, next_obs, terminated, truncated) -> None:
+        """Pass one step through the open n-step window to :meth:`_store` (FrameStackReplay reuses it
+        with frame serials in place of the observations)."""
         if self.n_step == 1:
             self._store(obs, action, reward, next_obs, terminated, self.gamma)
             return
@@ -472,23 +477,11 @@ class FrameStackReplay:
         else:
             next_ids = self._store_stack(next_obs)
         self._last_next = (next_obs.copy(), next_ids)
-        if self.n_step == 1:
-            self._store(obs_ids, action, reward, next_ids, terminated, self.gamma)
-            return
-        # n-step windows, as ReplayBuffer.add: emit when full, flush at an episode's end
-        self._pending.append((obs_ids, action, reward))
-        if terminated or truncated:
-            while self._pending:
-                self._emit(next_ids, bool(terminated))
-        elif len(self._pending) == self.n_step:
-            self._emit(next_ids, False)
+        self._window(obs_ids, action, reward, next_ids, terminated, truncated)
 
-    def _emit(self, next_ids, terminated) -> None:
-        obs_ids, action, _ = self._pending[0]
-        rewards = [r for _, _, r in self._pending]
-        self._store(obs_ids, action, n_step_return(rewards, self.gamma), next_ids, terminated,
-                    self.gamma ** len(rewards))
-        self._pending.pop(0)
+    # n-step windows exactly as ReplayBuffer's, on frame serials instead of observations
+    _window = ReplayBuffer._window
+    _emit = ReplayBuffer._emit
 
     def _store(self, obs_ids, action, reward, next_ids, terminated, discount) -> None:
         # drop the oldest transitions whose frames have just been overwritten
