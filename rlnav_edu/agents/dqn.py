@@ -368,11 +368,7 @@ class DQN(Agent):
         """A minibatch: ``batch_size - demo_batch`` from the replay, ``demo_batch`` demonstrations
         (``batch["demo"]`` marks them); all from the replay when there are none."""
         n_demo = self.demo_batch if self.demos is not None and len(self.demos) else 0
-        if n_demo == 0 or len(self.replay) == 0:
-            if len(self.replay) == 0 and n_demo:
-                batch = self.demos.sample(batch_size, self.rng)
-                batch["demo"] = np.ones(batch_size, dtype=bool)
-                return batch
+        if n_demo == 0:
             return self.replay.sample(batch_size, self.rng)
         own = self.replay.sample(batch_size - n_demo, self.rng)
         demo = self.demos.sample(n_demo, self.rng)
@@ -464,10 +460,7 @@ class DQN(Agent):
         return {"loss": float(loss), "q_mean": float(q_taken.mean())}
 
     def _train_step(self) -> None:
-        if self.demo_batch:
-            batch = self._sample(self.batch_size)
-        else:
-            batch = self.replay.sample(self.batch_size, self.rng)
+        batch = self._sample(self.batch_size)
         info = self.update(batch)
         if self.replay_kind == "prioritized":
             self.replay.update_priorities(batch["indices"], self.td_error)
