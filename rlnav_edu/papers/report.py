@@ -22,8 +22,8 @@ import pandas as pd
 from rlnav_edu._io import atomic_write as _atomic_write
 from rlnav_edu.stats import mean_ci
 
-__all__ = ["SUMMARY_COLUMNS", "Report", "committed_dir", "load_committed", "load_summary", "progress_bar",
-           "render_table", "resolve_seeds", "run_jobs", "summary_row", "update_table"]
+__all__ = ["SUMMARY_COLUMNS", "Report", "committed_dir", "load_committed", "load_summary", "paired_table",
+           "progress_bar", "render_table", "resolve_seeds", "run_jobs", "summary_row", "update_table"]
 
 #: The columns of every summary frame, in order.
 SUMMARY_COLUMNS = ["system", "setting", "metric", "paper", "ours", "ci_low", "ci_high",
@@ -114,6 +114,30 @@ def summary_row(system: str, setting: str, metric: str, per_seed: Iterable[float
             "paper": math.nan if paper is None else float(paper), "ours": ours,
             "ci_low": low, "ci_high": high, "n_seeds": int(np.sum(~np.isnan(values))),
             "n_eval": int(n_eval), "wall_s": float(wall_s)}
+
+
+def paired_table(per_seed: pd.DataFrame, comparisons, metrics) -> pd.DataFrame:
+    """Seed-by-seed differences ``a - b`` of paired settings, with a 95% t interval; one row per metric.
+
+    ``per_seed`` is indexed by ``(setting, seed)`` with one column per metric; each comparison
+    ``(a, b)`` present in it gives, for every metric, the mean difference over the seeds both
+    ran, its interval (:func:`~rlnav_edu.stats.mean_ci`), ``n_seeds`` and ``a_higher`` (the seeds
+    where ``a`` is larger). Comparisons with a missing setting are skipped.
+    """
+    present = set(per_seed.index.get_level_values("setting"))
+    rows = []
+    for a, b in comparisons:
+        if a not in present or b not in present:
+            continue
+        left, right = per_seed.loc[a], per_seed.loc[b]
+        seeds = left.index.intersection(right.index)
+        for metric in metrics:
+            difference = (left.loc[seeds, metric] - right.loc[seeds, metric]).to_numpy(dtype=float)
+            mean, low, high = mean_ci(difference)
+            rows.append({"comparison": f"{a} - {b}", "metric": metric, "mean": mean, "ci_low": low,
+                         "ci_high": high, "n_seeds": int(np.sum(~np.isnan(difference))),
+                         "a_higher": int(np.sum(difference > 0))})
+    return pd.DataFrame(rows)
 
 
 @dataclass

@@ -65,7 +65,6 @@ from rlnav_edu.experiments import learning_episode
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
-from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.hospital import VERIFICATION_STARTS, HospitalLobby, held_out_trips
 from rlnav_edu.worlds.wrappers import DelayedAction, LinkOutages, PreviousAction, TeleopLink
 
@@ -618,21 +617,8 @@ COMPARISONS = (
 
 def paired_differences(results: pd.DataFrame, runs: pd.DataFrame, comparisons=COMPARISONS) -> pd.DataFrame:
     """Seed-by-seed differences of :data:`COMPARISONS` with a 95% t interval; one row per metric."""
-    table = per_seed_metrics(results, runs)
-    present = set(table.index.get_level_values("setting"))
-    rows = []
-    for a, b in comparisons:
-        if a not in present or b not in present:
-            continue
-        left, right = table.loc[a], table.loc[b]
-        seeds = left.index.intersection(right.index)
-        for metric in ("success", "collision", "trip_length_m", "trip_time_s", "spl"):
-            difference = (left.loc[seeds, metric] - right.loc[seeds, metric]).to_numpy(dtype=float)
-            mean, low, high = mean_ci(difference)
-            rows.append({"comparison": f"{a} - {b}", "metric": metric, "mean": mean, "ci_low": low,
-                         "ci_high": high, "n_seeds": int(np.sum(~np.isnan(difference))),
-                         "a_higher": int(np.sum(difference > 0))})
-    return pd.DataFrame(rows)
+    metrics = ("success", "collision", "trip_length_m", "trip_time_s", "spl")
+    return report.paired_table(per_seed_metrics(results, runs), comparisons, metrics)
 
 
 def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:

@@ -52,7 +52,6 @@ from rlnav_edu.nn.network import TwoStreamNet
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
-from rlnav_edu.stats import mean_ci
 from rlnav_edu.worlds.greenhouse import Greenhouse, held_out_pairs
 from rlnav_edu.worlds.nav import NavReward
 
@@ -441,29 +440,7 @@ def paired_differences(
     results: pd.DataFrame, runs: pd.DataFrame, pairs=(("collision-replay", "uniform-replay"),)
 ) -> pd.DataFrame:
     """Seed-by-seed differences (the seeds are paired) with a 95% t interval; one row per metric."""
-    table = per_seed_metrics(results, runs)
-    rows = []
-    present = set(table.index.get_level_values("setting"))
-    for a, b in pairs:
-        if a not in present or b not in present:
-            continue
-        left, right = table.loc[a], table.loc[b]
-        seeds = left.index.intersection(right.index)
-        for metric in METRICS:
-            difference = (left.loc[seeds, metric] - right.loc[seeds, metric]).to_numpy(dtype=float)
-            mean, low, high = mean_ci(difference)
-            rows.append(
-                {
-                    "comparison": f"{a} - {b}",
-                    "metric": metric,
-                    "mean": mean,
-                    "ci_low": low,
-                    "ci_high": high,
-                    "n_seeds": int(np.sum(~np.isnan(difference))),
-                    "a_higher": int(np.sum(difference > 0)),
-                }
-            )
-    return pd.DataFrame(rows)
+    return report.paired_table(per_seed_metrics(results, runs), pairs, METRICS)
 
 
 def summarize(results: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
