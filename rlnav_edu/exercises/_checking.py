@@ -27,6 +27,7 @@ suite proves that the blank notebook fails its checks and the solved one passes.
 from __future__ import annotations
 
 import copy
+import inspect
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -35,7 +36,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["EXERCISE_KEY", "Case", "CheckReport", "ExerciseFailure", "Mistake", "check_function",
-           "exercise_cells", "with_solutions"]
+           "exercise_cells", "function_solution_source", "with_solutions"]
 
 #: Cell-metadata key marking an exercise cell (its value is the exercise name).
 EXERCISE_KEY = "rlnav_exercise"
@@ -232,3 +233,12 @@ def with_solutions(notebook, solutions: Mapping[str, str]):
     for name, index in cells.items():
         solved["cells"][index]["source"] = solutions[name]
     return solved
+
+
+def function_solution_source(solutions: Mapping[str, Callable], name: str) -> str:
+    """The notebook cell of a function exercise's reference solution: ``import numpy as np`` and the
+    source of ``solutions[name]`` (defined as ``_solution_<name>``) renamed to ``<name>``."""
+    if name not in solutions:
+        raise ValueError(f"no exercise named {name!r}; expected one of {', '.join(solutions)}")
+    source = inspect.getsource(solutions[name])
+    return "import numpy as np\n\n\n" + source.replace(f"def _solution_{name}(", f"def {name}(", 1)

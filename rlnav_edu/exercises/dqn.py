@@ -16,13 +16,19 @@ expected, got, and a hint for common mistakes)::
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable
 
 import numpy as np
 
 from rlnav_edu.agents.dqn import double_dqn_target, dqn_target
-from rlnav_edu.exercises._checking import Case, CheckReport, ExerciseFailure, Mistake, check_function
+from rlnav_edu.exercises._checking import (
+    Case,
+    CheckReport,
+    ExerciseFailure,
+    Mistake,
+    check_function,
+    function_solution_source,
+)
 from rlnav_edu.nn.layers import linear_backward
 
 __all__ = [
@@ -62,10 +68,7 @@ SOLUTIONS: dict[str, Callable] = {
 
 def solution_source(name: str) -> str:
     """Source code of the reference solution of exercise ``name`` (a key of :data:`SOLUTIONS`)."""
-    if name not in SOLUTIONS:
-        raise ValueError(f"no exercise named {name!r}; expected one of {', '.join(SOLUTIONS)}")
-    source = inspect.getsource(SOLUTIONS[name])
-    return "import numpy as np\n\n\n" + source.replace(f"def _solution_{name}(", f"def {name}(", 1)
+    return function_solution_source(SOLUTIONS, name)
 
 
 # ------------------------------------------------------------------ Double DQN target

@@ -17,13 +17,12 @@ and returns the TD error δ. ``dense=True`` adds cases with dense float feature 
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable
 
 import numpy as np
 
 from rlnav_edu.agents.linear import linear_q_learning_update, linear_sarsa_update
-from rlnav_edu.exercises._checking import Case, CheckReport, Mistake, check_function
+from rlnav_edu.exercises._checking import Case, CheckReport, Mistake, check_function, function_solution_source
 
 __all__ = ["LINEAR_SARSA_ARGS", "SOLUTIONS", "check_linear_sarsa_update", "solution_source"]
 
@@ -52,10 +51,7 @@ SOLUTIONS: dict[str, Callable] = {"linear_sarsa_update": _solution_linear_sarsa_
 
 def solution_source(name: str) -> str:
     """Source code of the reference solution of exercise ``name`` (a key of :data:`SOLUTIONS`)."""
-    if name not in SOLUTIONS:
-        raise ValueError(f"no exercise named {name!r}; expected one of {', '.join(SOLUTIONS)}")
-    source = inspect.getsource(SOLUTIONS[name])
-    return "import numpy as np\n\n\n" + source.replace(f"def _solution_{name}(", f"def {name}(", 1)
+    return function_solution_source(SOLUTIONS, name)
 
 
 # ------------------------------------------------------------------ cases
