@@ -457,13 +457,13 @@ def _score(env, act, starts: np.ndarray, seed: int) -> float:
 
 
 def train_learner(setting: str, seed: int, config: S0Config):
-    """Train one learned setting; returns ``(agent, env, checks, curve, train_s, best)``."""
+    """Train one learned setting; returns ``(agent, env, checks, curve, train_s, extra)`` (``extra``: the
+    best check's step and score, the episode count and the demonstration steps)."""
     env = make_env(setting, config)
     agent = make_agent(setting, seed, env, config)
     check_env = make_env(setting, config)
     checks, curve = [], []
     tick = time.perf_counter()
-    env.reset(seed=seed)
     n_demo = demonstrations(agent, env, config.demo_trips, config.demo_seed + 100 * seed)
     if n_demo and config.pretrain_updates:
         agent.pretrain(config.pretrain_updates)
@@ -471,7 +471,7 @@ def train_learner(setting: str, seed: int, config: S0Config):
     check_set = _check_set(config)
     best = (-1.0, 0, agent.online.flat_params.copy())
     next_check = max(config.check_from, config.check_every)
-    env.reset(seed=seed)
+    env.reset(seed=seed)  # the demonstrations reseeded the world trip by trip: training starts from `seed`
     episode = 0
     greedy = GreedyPolicy(agent)
     while agent.steps < config.steps:
