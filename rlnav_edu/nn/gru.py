@@ -217,11 +217,18 @@ class GRU(Layer):
             raise ValueError(f"GRU.backward expects grad_out of shape {(n, t_len, h)}, got {grad_out.shape}")
         dtype = states.dtype
         grad_tm = grad_out.transpose(1, 0, 2)  # (T, N, H) view
-        r, z = rz[..., :h], rz[..., h:]
+        # r, z and g_n are strided views of the forward's blocks; elementwise work on strided
+        # views costs several times that on contiguous arrays, so copy them once.
+        r = self._buffer("r", (t_len, n, h), dtype)
+        z = self._buffer("z", (t_len, n, h), dtype)
+        g_n = self._buffer("g_n", (t_len, n, h), dtype)
+        np.copyto(r, rz[..., :h])
+        np.copyto(z, rz[..., h:])
+        np.copyto(g_n, hidden[..., 2 * h :])
         h_prev = states[:-1]
-        # coef[t] = d[a_r, a_z, g_n]/d h_t (the factors of delta_t), for all steps at once.
-        coef = self._buffer("coef", (t_len, n, 3 * h), dtype)
-        c_r, c_z, c_n = coef[..., :h], coef[..., h : 2 * h], coef[..., 2 * h :]
+        # coef[k, t] = d[a_r, a_z, g_n][k]/d h_t (the factors of delta_t), for all steps at once.
+        coef = self._buffer("coef", (3, t_len, n, h), dtype)
+        c_r, c_z, c_n = coef
         one_minus = self._buffer("one_minus", (t_len, n, h), dtype)
         np.subtract(1.0, z, out=one_minus)
         np.subtract(h_prev, cand, out=c_z)
@@ -231,7 +238,7 @@ class GRU(Layer):
         np.multiply(cand, cand, out=da_n)
         np.subtract(1.0, da_n, out=da_n)
         da_n *= one_minus  # (1 - z)(1 - n^2): d a_n / d h_t
-        np.multiply(da_n, hidden[..., 2 * h :], out=c_r)
+        np.multiply(da_n, g_n, out=c_r)
         c_r *= r
         np.subtract(1.0, r, out=one_minus)
         c_r *= one_minus  # (1 - z)(1 - n^2) g_n r (1 - r)
@@ -246,8 +253,8 @@ class GRU(Layer):
         for t in range(t_len - 1, -1, -1):
             delta = deltas[t]
             np.add(carry, grad_tm[t], out=delta)
-            g = grad_gh[t].reshape(n, 3, h)
-            np.multiply(coef[t].reshape(n, 3, h), delta[:, None, :], out=g)
+            # grad_gh[t] as (3, N, H): the gate blocks of each row
+            np.multiply(coef[:, t], delta, out=grad_gh[t].reshape(n, 3, h).transpose(1, 0, 2))
             if t:
                 np.dot(grad_gh[t], W_hh_T, out=carry)
                 np.multiply(delta, z[t], out=scratch)
