@@ -7,6 +7,8 @@ r"""Path following with discrete commands: pure pursuit and an A* path follower.
 shortcuts it to line-of-sight segments (:func:`~rlnav_edu.planning.smooth_path`) and
 follows it. Both read only poses and maps: no world is imported, so they drive any
 :class:`~rlnav_edu.worlds.nav.NavWorld` (seed S0's A* baseline in the hospital lobby).
+:class:`PredictedPose` compensates an operator for an actuation delay; :class:`SafetyShield`
+vetoes the commands of any policy that would drive the footprint into an obstacle.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from rlnav_edu.kinematics import diff_drive_exact, wrap_angle_float
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.planning import astar, smooth_path
 
-__all__ = ["AStarFollower", "PredictedPose", "PurePursuit"]
+__all__ = ["AStarFollower", "PredictedPose", "PurePursuit", "SafetyShield"]
 
 
 def _positive(owner: str, value, name: str, unit: str) -> float:
@@ -108,6 +110,7 @@ class PurePursuit:
         self._cumulative = np.concatenate([[0.0], np.cumsum(self._lengths)])
         self._progress = 0.0  # arc length of the projection [m], never decreasing
         self.residual = 0.0
+        self.deviation = 0.0  # distance [m] from the robot to its projection, at the last target()
 
     @property
     def length(self) -> float:
@@ -137,6 +140,8 @@ class PurePursuit:
             d = math.hypot(x - px, y - py)
             if d < best_d:
                 best_s, best_d = s0 + t * length, d
+        if math.isfinite(best_d):
+            self.deviation = best_d
         return best_s
 
     def target(self, pose) -> np.ndarray:
@@ -179,7 +184,9 @@ class AStarFollower:
     moved to the nearest free cell), :func:`~rlnav_edu.planning.smooth_path` with a disk
     of ``radius + margin``, the first waypoint replaced by the robot's position and the
     last by the goal. ``__call__(info)`` returns :class:`PurePursuit`'s action for
-    ``info["pose"]``. It is the scripted operator of the delay wrappers and a policy
+    ``info["pose"]``; when the robot is more than ``replan_distance`` from the path (someone else
+    drove it, e.g. the shared mode's policy during an outage) it first plans again from the
+    pose, as an operator would. It is the scripted operator of the delay wrappers and a policy
     in its own right (``action = follower(info)``).
 
     Parameters
@@ -193,11 +200,13 @@ class AStarFollower:
         Planning clearance beyond the footprint [m].
     look_ahead, turn_angle, dt : float
         :class:`PurePursuit`'s parameters.
+    replan_distance : float, default inf
+        Distance [m] from the path beyond which a call plans again (inf: never).
     """
 
     def __init__(self, map: OccupancyMap | str, radius: float, commands: Sequence[tuple[float, float]], *,
                  margin: float = 0.1, look_ahead: float = 0.5, turn_angle: float = math.pi / 4,
-                 dt: float = 0.25) -> None:
+                 dt: float = 0.25, replan_distance: float = math.inf) -> None:
         self.map = load_map(map)
         self.radius = _positive("AStarFollower", radius, "radius", "m")
         margin = float(margin)
@@ -206,6 +215,9 @@ class AStarFollower:
         self.margin = margin
         self.plan_radius = self.radius + margin
         self.pursuit = PurePursuit(commands, look_ahead=look_ahead, turn_angle=turn_angle, dt=dt)
+        self.replan_distance = _positive("AStarFollower", replan_distance, "replan_distance", "m") \
+            if replan_distance != math.inf else math.inf
+        self.replans = 0  # plans made by calls (not by reset) since the last reset
         self.inflated = collision.inflate(self.map, self.plan_radius)
         self.cells: list[tuple[int, int]] = []
         self.waypoints = np.zeros((0, 2))
@@ -242,10 +254,18 @@ class AStarFollower:
         """Plan from ``info["pose"]`` to ``info["goal"]`` and start following."""
         self.waypoints = self.plan(info["pose"], info["goal"])
         self.pursuit.reset(self.waypoints)
+        self.replans = 0
 
     def __call__(self, info: dict[str, Any]) -> int:
-        """The action for ``info["pose"]``."""
-        return self.pursuit(info["pose"])
+        """The action for ``info["pose"]`` (planning again first if the robot is off the path)."""
+        pose = info["pose"]
+        if self.replan_distance < math.inf:
+            self.pursuit.target(pose)  # updates the projection and the deviation
+            if self.pursuit.deviation > self.replan_distance:
+                self.waypoints = self.plan(pose, info["goal"])
+                self.pursuit.reset(self.waypoints)
+                self.replans += 1
+        return self.pursuit(pose)
 
 
 class PredictedPose:
@@ -302,3 +322,110 @@ class PredictedPose:
 
     def __call__(self, info: dict[str, Any]) -> int:
         return self.operator(self._predicted(info))
+
+
+class SafetyShield:
+    r"""A safety layer under any policy: it vetoes the commands that would drive into an obstacle.
+
+    *Shielding* (Alshiekh et al. 2018, "Safe reinforcement learning via shielding"; in
+    tele-operation, the "safeguarded" robot of Fong, Thorpe & Baur 2001): the policy ranks the
+    commands, the shield keeps the best-ranked one that it can prove safe. Command :math:`a`
+    is *safe* at pose :math:`p` when the disk of radius :math:`r + m` (the footprint and a
+    ``margin``) swept along the world's exact path of :math:`a` held for
+    :math:`h\,\Delta t` (``horizon`` steps) touches no occupied cell
+    (:func:`~rlnav_edu.collision.sweep_arc`, exact to 0.1 mm). The shield picks
+
+    .. math::
+        a^\ast = \arg\max_{a \in S(p)} q_a, \qquad
+        S(p) = \text{the first non-empty tier of }
+        \{\text{safe}\},\ \{\text{free for } r \text{ over one step}\},\
+        \{a : v_a = 0\},
+
+    so a robot that is clear now never collides: a disk turning on the spot sweeps no new
+    cell, and the world's command sets (S0's eight, Nav-v0's) all hold such turns. The look-
+    ahead of holding a command for ``horizon`` steps is what keeps the robot from steering
+    into a corner it can then only leave by turning (it still can: the third tier). Far from
+    every obstacle (the map's clearance lower bound exceeds the longest swept path) every
+    command is safe without a sweep.
+
+    Parameters
+    ----------
+    world : NavWorld
+        The world whose map, ``radius`` [m], ``commands``, ``dt`` [s] and motion model
+        (:meth:`~rlnav_edu.worlds.nav.NavWorld.motion`) the shield predicts with (the robot's
+        own map: no scan is needed, nothing of the world is changed).
+    horizon : int, default 2
+        Steps each command is held in the prediction.
+    margin : float, default 0.03
+        Clearance [m] kept beyond the footprint in the first tier.
+    """
+
+    def __init__(self, world, *, horizon: int = 2, margin: float = 0.03) -> None:
+        if isinstance(horizon, bool) or not isinstance(horizon, int | np.integer) or horizon < 1:
+            raise ValueError(f"SafetyShield: horizon must be a positive number of steps, got {horizon!r}")
+        margin = float(margin)
+        if not math.isfinite(margin) or margin < 0:
+            raise ValueError(f"SafetyShield: margin must be a clearance >= 0 [m], got {margin!r}")
+        for name in ("map", "radius", "commands", "dt", "motion"):
+            if not hasattr(world, name):
+                raise TypeError(f"SafetyShield needs a NavWorld-like world with {name!r}, got "
+                                f"{type(world).__name__}")
+        self.world, self.horizon, self.margin = world, int(horizon), margin
+        self.commands = [(float(v), float(w)) for v, w in world.commands]
+        self.turns = np.array([v == 0.0 for v, _ in self.commands])
+        if not self.turns.any():
+            raise ValueError("SafetyShield: the command set has no turn on the spot (v = 0), so no command "
+                             "is always safe")
+        longest = max(abs(v) for v, _ in self.commands) * self.horizon * float(world.dt)
+        self._far = float(world.radius) + self.margin + longest
+
+    def _free(self, pose, action: int, radius: float, duration: float) -> bool:
+        v, omega = self.commands[action]
+        _, collided, _ = collision.sweep_arc(self.world.map, pose, v, omega, duration, radius,
+                                             motion=self.world.motion(action))
+        return not collided
+
+    def safe(self, pose) -> np.ndarray:
+        """Bool mask ``(n_commands,)``: the commands proven safe at ``pose`` (the first tier)."""
+        pose = np.asarray(pose, dtype=float).reshape(3)
+        n = len(self.commands)
+        if collision.clearance_lower_bound(self.world.map, float(pose[0]), float(pose[1]),
+                                           self._far) >= self._far:
+            return np.ones(n, dtype=bool)
+        radius, duration = float(self.world.radius) + self.margin, self.horizon * float(self.world.dt)
+        return np.array([self._free(pose, a, radius, duration) for a in range(n)])
+
+    def choose(self, scores, pose) -> int:
+        """The best-scored command of the first non-empty tier (class docstring); ``scores`` (n,)."""
+        scores = np.asarray(scores, dtype=float).reshape(-1)
+        if scores.size != len(self.commands):
+            raise ValueError(f"SafetyShield.choose: {scores.size} scores for {len(self.commands)} commands")
+        allowed = self.safe(pose)
+        if not allowed.any():
+            pose = np.asarray(pose, dtype=float).reshape(3)
+            radius, dt = float(self.world.radius), float(self.world.dt)
+            allowed = np.array([self._free(pose, a, radius, dt) for a in range(len(self.commands))])
+            if not allowed.any():
+                allowed = self.turns
+        return int(np.flatnonzero(allowed)[np.argmax(scores[allowed])])
+
+    def filter(self, action: int, pose) -> int:
+        r"""``action`` if the shield proves it safe at ``pose``, else the allowed command nearest to it.
+
+        "Nearest" in the scaled twist :math:`(v / v_\max, \omega / \omega_\max)`, within the
+        first non-empty tier of :meth:`choose`: a command from someone the shield does not rank
+        (an operator) is kept when safe and bent as little as possible when not.
+        """
+        action = int(action)
+        if not 0 <= action < len(self.commands):
+            raise ValueError(f"SafetyShield.filter: action {action!r} is outside the {len(self.commands)} "
+                             "commands")
+        twists = np.array(self.commands)
+        scale = np.maximum(np.abs(twists).max(axis=0), 1e-12)
+        distance = np.hypot(*((twists - twists[action]) / scale).T)
+        return self.choose(-distance, pose)
+
+    def __call__(self, action: int, info: dict[str, Any]) -> int:
+        """:meth:`filter` on ``info["pose"]``: the shield as a :class:`~rlnav_edu.worlds.wrappers.TeleopLink`
+        ``guard``."""
+        return self.filter(action, info["pose"])

@@ -179,3 +179,77 @@ def test_predicted_pose_is_the_pose_after_the_pending_commands_and_rescues_a_del
     assert outcomes["predicted"] == len(VERIFICATION_STARTS)
     with pytest.raises(ValueError, match="dt must be a positive number of s"):
         PredictedPose(None, world.commands, 0.0)
+
+
+def test_astar_follower_plans_again_when_driven_off_its_path(env):
+    follower = AStarFollower(env.map, env.radius, env.commands, dt=env.dt, replan_distance=0.3)
+    _, info = env.reset(options={"verification": 0})
+    follower.reset(info)
+    for action in [2] * 6 + [0] * 15:  # someone else drives: a turn, then 0.75 m off the plan
+        _, _, terminated, _, info = env.step(action)
+        assert not terminated
+    assert follower.replans == 0
+    while True:
+        _, _, terminated, truncated, info = env.step(follower(info))
+        if terminated or truncated:
+            break
+    assert info["is_success"] and follower.replans >= 1
+    # never: the default follows the first plan for ever
+    assert AStarFollower(env.map, env.radius, env.commands).replan_distance == math.inf
+    with pytest.raises(ValueError, match="replan_distance"):
+        AStarFollower(env.map, env.radius, env.commands, replan_distance=0.0)
+
+
+class RammingPolicy:
+    """Scores 'front' highest, always."""
+
+    def __init__(self, n):
+        self.scores = np.zeros(n)
+        self.scores[0] = 1.0
+
+
+def test_safety_shield_vetoes_the_command_into_a_wall_and_never_collides(env):
+    from rlnav_edu.control import SafetyShield
+
+    shield = SafetyShield(env, horizon=2, margin=0.03)
+    scores = RammingPolicy(len(env.commands)).scores
+    # facing the bottom wall from 0.5 m: 'front' is safe until the disk gets within the margin
+    _, info = env.reset(options={"start": (3.0, 0.55, -math.pi / 2)})
+    chosen = []
+    for _ in range(60):
+        action = shield.choose(scores, info["pose"])
+        chosen.append(action)
+        _, _, terminated, _, info = env.step(action)
+        assert not info["collision"]
+        assert not terminated
+    assert chosen[0] == 0 and set(chosen) != {0}  # it drove, then was kept off the wall
+    # at the wall: sweeping 'front' for 2 steps with r + margin would touch it
+    env.reset(options={"start": (3.0, 0.05 + env.radius + 0.04, -math.pi / 2)})
+    pose = np.array(env.pose)
+    mask = shield.safe(pose)
+    assert not mask[0] and mask[2] and mask[3]  # turns on the spot stay safe
+    _, collided, _ = collision.sweep_arc(env.map, pose, *env.commands[0], 2 * env.dt, env.radius + 0.03,
+                                         motion=env.motion(0))
+    assert collided
+    # an operator's command: kept when safe, else bent to the nearest allowed twist
+    assert shield.filter(2, pose) == 2 and shield(3, {"pose": pose}) == 3
+    bent = shield.filter(0, pose)
+    assert bent != 0 and mask[bent]
+    with pytest.raises(ValueError, match="outside the 8 commands"):
+        shield.filter(8, pose)
+    # far from everything every command is safe without a sweep
+    assert shield.safe((6.0, 4.0, 0.0)).all() or not collision.clearance_lower_bound(
+        env.map, 6.0, 4.0, shield._far) >= shield._far
+
+
+def test_safety_shield_rejects_bad_arguments(env):
+    from rlnav_edu.control import SafetyShield
+
+    with pytest.raises(ValueError, match="horizon"):
+        SafetyShield(env, horizon=0)
+    with pytest.raises(ValueError, match="margin"):
+        SafetyShield(env, margin=-0.1)
+    with pytest.raises(TypeError, match="NavWorld-like"):
+        SafetyShield(object())
+    with pytest.raises(ValueError, match="3 scores for 8 commands"):
+        SafetyShield(env).choose(np.zeros(3), (6.0, 4.0, 0.0))

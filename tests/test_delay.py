@@ -339,6 +339,38 @@ def test_an_outage_hands_the_robot_to_its_mode_and_back_to_the_operator(mode, co
         np.testing.assert_array_equal(reference.pose, step[4]["pose"])
 
 
+class Veto:
+    """A guard that replaces command 6 by 7 and records what it saw."""
+
+    def __init__(self) -> None:
+        self.seen = []
+
+    def __call__(self, action, info):
+        self.seen.append((action, tuple(info["pose"])))
+        return 7 if action == 6 else action
+
+
+def test_a_guard_sees_every_executed_command_and_may_change_it():
+    guard = Veto()
+    env = outage_link("shared")
+    env.guard = guard
+    policy = [1, 6, 7, 1, 2, 3, 1, 6, 7, 2, 3, 1]
+    got = drive_link(env, 40, policy=lambda t: policy[t - 22] if t in STALE else 0)
+    info = [step[4] for step in got]
+    applied = [i["applied_action"] for i in info]
+    assert applied[22:34] == [7 if a == 6 else a for a in policy]
+    assert [i["guarded"] for i in info] == [t in STALE and policy[t - 22] == 6 for t in range(40)]
+    assert len(guard.seen) == 40  # the operator's commands too
+    # it judged each command on the robot's pose before the step
+    np.testing.assert_array_equal(guard.seen[23][1], info[22]["pose"])
+    with pytest.raises(TypeError, match="guard must be callable"):
+        TeleopLink(box(), GoToGoal(), guard=3)
+    bad = outage_link("shared")
+    bad.guard = lambda action, info: 99
+    with pytest.raises(ValueError, match="guard"):
+        drive_link(bad, 5)
+
+
 def test_stop_through_a_permanent_outage_truncates_at_the_time_limit():
     outages = LinkOutages(max_outage=1e6, mean_gap=math.inf, latency=0.25, first_at=0.0)
     env = TeleopLink(box(), GoToGoal(), mode="stop", outages=outages, stale_after=0.5, max_steps=30)

@@ -13,7 +13,7 @@ _BLOCKS = (
     ("trips (no delay)", ("astar", "ddqn", "history-ddqn", "gru-ddqn")),
     ("4-step actuation delay",
      ("ddqn-delay4", "ddqn-augmented-delay4", "history-ddqn-delay4", "gru-ddqn-delay4")),
-    ("link outages up to 15 s", ("teleop-live", "teleop-stop", "teleop-hold", "shared")),
+    ("link outages up to 15 s", ("teleop-live", "teleop-stop", "teleop-hold", "shared", "shared-unshielded")),
 )
 
 

@@ -60,7 +60,7 @@ import pandas as pd
 from gymnasium.wrappers import FrameStackObservation
 
 from rlnav_edu.agents.dqn import DQN
-from rlnav_edu.control import AStarFollower, PredictedPose
+from rlnav_edu.control import AStarFollower, PredictedPose, SafetyShield
 from rlnav_edu.experiments import learning_episode
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
@@ -103,7 +103,9 @@ HISTORY = 8
 
 TRIP_SETTINGS = ("astar", "ddqn", "history-ddqn", "gru-ddqn")
 DELAY_SETTINGS = ("ddqn-delay4", "ddqn-augmented-delay4", "history-ddqn-delay4", "gru-ddqn-delay4")
-OUTAGE_SETTINGS = ("teleop-live", "teleop-stop", "teleop-hold", "shared")
+OUTAGE_SETTINGS = ("teleop-live", "teleop-stop", "teleop-hold", "shared", "shared-unshielded")
+#: The outage settings that are the trained ``gru-ddqn`` (scored in its job, not one of their own).
+SHARED_SETTINGS = ("shared", "shared-unshielded")
 LEARNED = TRIP_SETTINGS[1:] + DELAY_SETTINGS
 SETTINGS = TRIP_SETTINGS + DELAY_SETTINGS + OUTAGE_SETTINGS
 METRICS = ("success", "collision", "trip_length_m", "trip_time_s", "spl", "train_s")
@@ -194,6 +196,9 @@ class S0Config:
         of up to 15 s).
     stale_after : float
         Age [s] after which an operator command is stale (the shared mode hands over).
+    shield : dict
+        Keyword arguments of the :class:`~rlnav_edu.control.SafetyShield` under the ``shared``
+        mode's policy (``shared-unshielded``: the same policy without it).
     previous_action : bool
         The history and GRU networks see each observation with the one-hot of the command
         chosen before it (:class:`~rlnav_edu.worlds.wrappers.PreviousAction`), so their
@@ -219,6 +224,7 @@ class S0Config:
     outages: dict = field(default_factory=lambda: {"max_outage": 15.0, "first_at": 8.0, "mean_gap": 60.0})
     stale_after: float = 1.0
     previous_action: bool = True
+    shield: dict = field(default_factory=lambda: {"horizon": 2, "margin": 0.03})
 
     def __post_init__(self) -> None:
         for name in ("steps", "check_every", "check_trips", "eval_trips", "trials", "outage_trips", "seeds"):
@@ -305,10 +311,16 @@ def make_agent(setting: str, seed: int, env, config: S0Config = FULL) -> DQN:
     )
 
 
+#: The operator plans again when the robot is this far [m] from its path (after the shared
+#: mode's policy has driven during an outage; a robot that follows the path stays within a few cm).
+REPLAN_DISTANCE = 0.3
+
+
 def operator_for(env) -> AStarFollower:
     """The scripted operator / A* baseline of ``env``'s lobby (its map, footprint and commands)."""
     world = env.unwrapped
-    return AStarFollower(world.map, world.radius, world.commands, dt=world.dt)
+    return AStarFollower(world.map, world.radius, world.commands, dt=world.dt,
+                         replan_distance=REPLAN_DISTANCE)
 
 
 def demonstrator_for(env) -> PredictedPose:
@@ -324,7 +336,9 @@ def drive(env, act, options: dict, *, seed: int, record: bool = False) -> dict[s
     """One trip of ``env`` from ``reset(seed=seed, options=options)``; ``act(obs, info) -> int``.
 
     Returns ``success, collision, timeout, steps, trip_length_m, trip_time_s, shortest_m,
-    spl`` (and, when ``record``, ``trajectory``: the (x, y) of every step).
+    spl``; behind a :class:`TeleopLink` also ``policy_steps`` (steps the policy drove) and
+    ``guarded_steps`` (steps whose command the guard changed); when ``record``, ``trajectory``
+    (the (x, y) of every step).
     """
     obs, info = env.reset(seed=seed, options=options)
     reset = getattr(act, "reset", None)
@@ -333,10 +347,14 @@ def drive(env, act, options: dict, *, seed: int, record: bool = False) -> dict[s
     start = np.array(info["pose"][:2], dtype=float)
     trail = [tuple(start)]
     terminated = truncated = False
+    policy_steps = guarded_steps = 0
     while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(act(obs, info))
         if record:
             trail.append(tuple(info["pose"][:2]))
+        if "controller" in info:
+            policy_steps += info["controller"] == "policy"
+            guarded_steps += bool(info.get("guarded", False))
     world = env.unwrapped
     success = bool(info["is_success"])
     shortest = float(shortest_paths(world)[world.map.world_to_cell(start[0], start[1])])
@@ -351,6 +369,8 @@ def drive(env, act, options: dict, *, seed: int, record: bool = False) -> dict[s
         "shortest_m": shortest,
         "spl": shortest / max(driven, shortest) if success else 0.0,
     }
+    if "controller" in info:
+        row.update(policy_steps=int(policy_steps), guarded_steps=int(guarded_steps))
     if record:
         row["trajectory"] = trail
     return row
@@ -376,6 +396,17 @@ class GreedyPolicy:
 
     def __call__(self, obs, info) -> int:
         return self.agent.greedy(obs)
+
+
+class ShieldedPolicy:
+    """``act(obs, info)`` of a trained agent under a :class:`~rlnav_edu.control.SafetyShield`: the
+    command of highest Q-value among those the shield proves safe at ``info["pose"]``."""
+
+    def __init__(self, agent: DQN, shield: SafetyShield) -> None:
+        self.agent, self.shield = agent, shield
+
+    def __call__(self, obs, info) -> int:
+        return self.shield.choose(self.agent.q_values(obs), info["pose"])
 
 
 class OperatorPolicy:
@@ -492,10 +523,14 @@ def train_learner(setting: str, seed: int, config: S0Config):
                                                 "episodes": episode, "demo_steps": n_demo}
 
 
-def _outage_env(mode: str, config: S0Config, history: bool):
+def _outage_env(mode: str, config: S0Config, history: bool, shielded: bool = False):
+    """The outage block's env: the lobby behind a :class:`TeleopLink` (``shielded``: with a
+    :class:`SafetyShield` of the lobby as the robot's guard), stacked for a history policy."""
     env = HospitalLobby(**config.world)
+    guard = SafetyShield(env, **config.shield) if shielded else None
     outages = LinkOutages(**config.outages)
-    env = TeleopLink(env, operator_for(env), mode=mode, outages=outages, stale_after=config.stale_after)
+    env = TeleopLink(env, operator_for(env), mode=mode, outages=outages, stale_after=config.stale_after,
+                     guard=guard)
     if history:
         if config.previous_action:  # the command the robot applied (None while it stood still)
             env = PreviousAction(env, info_key="applied_action")
@@ -503,13 +538,20 @@ def _outage_env(mode: str, config: S0Config, history: bool):
     return env
 
 
-def outage_trips(mode: str, seed: int, config: S0Config, act=None, history: bool = False) -> pd.DataFrame:
+def outage_trips(mode: str, seed: int, config: S0Config, act=None, history: bool = False,
+                 agent: DQN | None = None) -> pd.DataFrame:
     """The held-out trips of the outage block in ``mode`` ("live", "stop", "hold", "shared");
-    the outage schedule of trip ``i`` comes from seed ``seed`` (paired across modes)."""
+    the outage schedule of trip ``i`` comes from seed ``seed`` (paired across modes).
+
+    With an ``agent`` (mode "shared") the robot is *safeguarded*: its policy is the agent under a
+    :class:`SafetyShield` of the lobby (``config.shield``; :class:`ShieldedPolicy`) and the same
+    shield guards every command it executes, the operator's included (``act`` is ignored)."""
     link_mode = "stop" if mode == "live" else mode
     live = {**config.outages, "mean_gap": math.inf, "first_at": None}
     config_used = config if mode != "live" else replace(config, outages=live)
-    env = _outage_env(link_mode, config_used, history)
+    env = _outage_env(link_mode, config_used, history, shielded=agent is not None)
+    if agent is not None:
+        act = ShieldedPolicy(agent, SafetyShield(env.unwrapped, **config.shield))
     act = act if act is not None else (lambda obs, info: 0)  # the wrapper ignores it unless shared
     rows = []
     for i in range(config.outage_trips):
@@ -545,8 +587,10 @@ def run_one(setting: str, seed: int, config: S0Config = FULL) -> dict[str, Any]:
         results = evaluate_trips(env, GreedyPolicy(agent), config, record=len(VERIFICATION_STARTS))
         frames.append(results.assign(setting=setting))
         if setting == "gru-ddqn":
-            shared = outage_trips("shared", seed, config, GreedyPolicy(agent), history=True)
+            shared = outage_trips("shared", seed, config, history=True, agent=agent)
             frames.append(shared.assign(setting="shared"))
+            unshielded = outage_trips("shared", seed, config, GreedyPolicy(agent), history=True)
+            frames.append(unshielded.assign(setting="shared-unshielded"))
     else:
         mode = setting.removeprefix("teleop-")
         frames.append(outage_trips(mode, seed, config).assign(setting=setting))
@@ -612,6 +656,7 @@ COMPARISONS = (
     ("gru-ddqn", "ddqn"),
     ("shared", "teleop-stop"),
     ("shared", "teleop-live"),
+    ("shared", "shared-unshielded"),
 )
 
 
@@ -684,7 +729,8 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
              "ddqn-augmented-delay4")
     jobs = [(setting, seed) for setting in order for seed in seed_list]
     jobs += [("astar", seed_list[0])]
-    jobs += [(setting, seed) for setting in OUTAGE_SETTINGS[:-1] for seed in seed_list]
+    jobs += [(setting, seed) for setting in OUTAGE_SETTINGS if setting not in SHARED_SETTINGS
+             for seed in seed_list]
     bar = progress_bar(len(jobs), progress, SYSTEM)
     started = time.perf_counter()
     outputs = run_jobs(run_one, jobs, config, executor=executor, bar=bar)
@@ -698,8 +744,9 @@ def run(*, quick: bool = False, seeds=None, executor: concurrent.futures.Executo
          "best_check": o["best_check"], "train_s": o["train_s"] if o["setting"] in LEARNED else math.nan,
          "wall_s": o["wall_s"]}
         for o in ordered])
-    shared = runs[runs["setting"] == "gru-ddqn"].assign(setting="shared", train_s=math.nan, wall_s=0.0)
-    runs_all = pd.concat([runs, shared], ignore_index=True)
+    shared = [runs[runs["setting"] == "gru-ddqn"].assign(setting=name, train_s=math.nan, wall_s=0.0)
+              for name in SHARED_SETTINGS]
+    runs_all = pd.concat([runs, *shared], ignore_index=True)
     checks = pd.DataFrame([{"setting": o["setting"], "seed": o["seed"], "step": s, "success": v}
                            for o in ordered for s, v in o["checks"]],
                           columns=["setting", "seed", "step", "success"])

@@ -381,8 +381,8 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
     The inner env's ``info`` (it must hold ``"pose"`` and ``"goal"`` for a path-following
     operator) plus ``link_up`` (bool, ``up[t]``), ``command_age`` [s], ``controller``
     (``"operator"``, ``"policy"``, ``"hold"`` or ``"stop"``), ``applied_action`` (int, or
-    None when the robot stood still) and ``time_s`` (trip time after the step, steps x dt
-    [s]). ``reset`` adds ``link_up`` (``up[0]``) and ``time_s = 0.0``.
+    None when the robot stood still), ``guarded`` (bool: the ``guard`` changed the command) and
+    ``time_s`` (trip time after the step, steps x dt [s]). ``reset`` adds ``link_up`` (``up[0]``) and ``time_s = 0.0``.
 
     ## Episode End
     The inner env's termination; truncation at ``max_steps`` wrapper steps (default the
@@ -397,6 +397,10 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
     * ``stale_after``: age [s] beyond which a command is stale, at least the normal age
       ``λ dt`` (default 1.0 s).
     * ``max_steps``: the wrapper's time limit [steps].
+    * ``guard``: the robot's own safety layer, ``guard(action, info) -> action`` applied to every
+      command the robot executes (the operator's, a held one or the policy's), with ``info`` the
+      robot's current state (e.g. a :class:`~rlnav_edu.control.SafetyShield`'s ``filter`` on
+      ``info["pose"]``); ``info["guarded"]`` says whether it changed the command. Default None.
 
     The outage schedule is drawn at reset from the wrapper's own generator, seeded by
     ``reset(seed=...)`` (independent of the inner env's stream): same seed, same schedule.
@@ -420,9 +424,9 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, operator, *, mode: str = "stop", outages: LinkOutages | None = None,
-                 stale_after: float = 1.0, max_steps: int | None = None) -> None:
+                 stale_after: float = 1.0, max_steps: int | None = None, guard=None) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, operator=operator, mode=mode, outages=outages,
-                                                 stale_after=stale_after, max_steps=max_steps)
+                                                 stale_after=stale_after, max_steps=max_steps, guard=guard)
         super().__init__(env)
         if mode not in TELEOP_MODES:
             raise ValueError(f"TeleopLink: mode={mode!r}; expected one of "
@@ -441,6 +445,10 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if not isinstance(outages, LinkOutages):
             raise TypeError(f"TeleopLink: outages must be a LinkOutages, got {type(outages).__name__}")
         self.dt = float(dt)
+        if guard is not None and not callable(guard):
+            raise TypeError(f"TeleopLink: guard must be callable as guard(action, info) -> action, got "
+                            f"{type(guard).__name__}")
+        self.guard = guard
         self.operator = operator
         self.mode = mode
         self.outages = outages
@@ -513,6 +521,11 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
             applied, controller = action, "policy"
         else:
             applied, controller = None, "stop"
+        guarded = False
+        if applied is not None and self.guard is not None:
+            safe = _discrete_action(self.action_space, self.guard(applied, dict(self._info)),
+                                    f"TeleopLink: guard {type(self.guard).__name__}")
+            applied, guarded = safe, safe != applied
         if applied is None:
             obs, reward, terminated, truncated = copy.copy(self._obs), 0.0, False, False
             info = dict(self._info)
@@ -524,5 +537,5 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.steps += 1
         truncated = bool(truncated or (not terminated and self.steps >= self.max_steps))
         info.update(link_up=up, command_age=float(age), controller=controller, applied_action=applied,
-                    time_s=self.steps * self.dt)
+                    time_s=self.steps * self.dt, guarded=guarded)
         return obs, reward, terminated, truncated, info

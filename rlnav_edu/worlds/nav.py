@@ -246,7 +246,7 @@ class NavWorld(gym.Env):
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
         self._reach = self.radius + min(max(self._path_lengths), collision.shortcut_reach(self.map))
         origin = np.zeros(3)
-        self._displacements = [tuple(float(c) for c in self._motion(a)(origin, v, w, self.dt))
+        self._displacements = [tuple(float(c) for c in self.motion(a)(origin, v, w, self.dt))
                                for a, (v, w) in enumerate(self.commands)]
         self.pose = np.zeros(3)
         self.goal_xy = np.zeros(2)
@@ -375,7 +375,7 @@ class NavWorld(gym.Env):
         else:
             v, omega = self.commands[a]
             self.pose, collided, _ = collision.sweep_arc(
-                self.map, self.pose, v, omega, self.dt, self.radius, motion=self._motion(a),
+                self.map, self.pose, v, omega, self.dt, self.radius, motion=self.motion(a),
                 path_length=length)
             x, y, theta = self.pose.tolist()
         self.steps += 1
@@ -402,7 +402,12 @@ class NavWorld(gym.Env):
                 self._info(distance, success, collided))
 
     # ------------------------------------------------------------ pieces
-    def _motion(self, action: int):
+    def motion(self, action: int):
+        """The motion model of command ``action``: ``f(pose, v, ω, τ) -> pose`` (exact arcs; τ in s).
+
+        What :meth:`step` sweeps; public so that a controller can predict a command's path
+        (:class:`~rlnav_edu.control.SafetyShield`).
+        """
         if self.robot == "diff_drive":
             return diff_drive_exact
         if self.robot == "diff_drive_euler":
