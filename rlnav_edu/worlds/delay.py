@@ -382,7 +382,8 @@ class TeleopLink(gym.Wrapper, gym.utils.RecordConstructorArgs):
     operator) plus ``link_up`` (bool, ``up[t]``), ``command_age`` [s], ``controller``
     (``"operator"``, ``"policy"``, ``"hold"`` or ``"stop"``), ``applied_action`` (int, or
     None when the robot stood still), ``guarded`` (bool: the ``guard`` changed the command) and
-    ``time_s`` (trip time after the step, steps x dt [s]). ``reset`` adds ``link_up`` (``up[0]``) and ``time_s = 0.0``.
+    ``time_s`` (trip time after the step, steps x dt [s]). ``reset`` adds ``link_up``
+    (``up[0]``) and ``time_s = 0.0``.
 
     ## Episode End
     The inner env's termination; truncation at ``max_steps`` wrapper steps (default the
