@@ -154,10 +154,10 @@ class GRU(Layer):
         # The input projections of all T steps, two products (contiguous blocks for the loop):
         # rz[t] holds -(x_t W_i{r,z} + b_i{r,z} + b_h{r,z}), then sigma(...) = [r_t | z_t] in place;
         # cand[t] holds x_t W_in + b_in, then n_t in place.
+        # (negating the weights and subtracting the biases gives exactly the negated sum, one pass fewer)
         rz = self._buffer(mode + "_rz", (t_len, n, 2 * h), dtype)
-        np.dot(x_tm, self.W_ih[:, : 2 * h], out=rz.reshape(t_len * n, 2 * h))
-        rz += self.b_ih[: 2 * h] + self.b_hh[: 2 * h]
-        np.negative(rz, out=rz)
+        np.dot(x_tm, np.negative(self.W_ih[:, : 2 * h]), out=rz.reshape(t_len * n, 2 * h))
+        rz -= self.b_ih[: 2 * h] + self.b_hh[: 2 * h]
         cand = self._buffer(mode + "_n", (t_len, n, h), dtype)
         np.dot(x_tm, self.W_ih[:, 2 * h :], out=cand.reshape(t_len * n, h))
         cand += self.b_ih[2 * h :]
@@ -226,9 +226,10 @@ class GRU(Layer):
         np.copyto(z, rz[..., h:])
         np.copyto(g_n, hidden[..., 2 * h :])
         h_prev = states[:-1]
-        # coef[k, t] = d[a_r, a_z, g_n][k]/d h_t (the factors of delta_t), for all steps at once.
-        coef = self._buffer("coef", (3, t_len, n, h), dtype)
-        c_r, c_z, c_n = coef
+        # The factors of delta_t in d[a_r, a_z, g_n]/d h_t, for all steps at once: computed gate
+        # by gate on contiguous arrays, then interleaved into coef (T, N, 3H), rows [r | z | n].
+        planar = self._buffer("planar", (3, t_len, n, h), dtype)
+        c_r, c_z, c_n = planar
         one_minus = self._buffer("one_minus", (t_len, n, h), dtype)
         np.subtract(1.0, z, out=one_minus)
         np.subtract(h_prev, cand, out=c_z)
@@ -243,6 +244,8 @@ class GRU(Layer):
         np.subtract(1.0, r, out=one_minus)
         c_r *= one_minus  # (1 - z)(1 - n^2) g_n r (1 - r)
         np.multiply(da_n, r, out=c_n)  # (1 - z)(1 - n^2) r
+        coef = self._buffer("coef", (t_len, n, 3 * h), dtype)
+        np.copyto(coef.reshape(t_len, n, 3, h), planar.transpose(1, 2, 0, 3))
         # The recursion: delta_t = dL/dy_t + delta_{t+1} z_{t+1} + dgh_{t+1} W_hh^T.
         deltas = self._buffer("deltas", (t_len, n, h), dtype)
         grad_gh = self._buffer("grad_gh", (t_len, n, 3 * h), dtype)  # d[a_r, a_z, g_n], all steps
@@ -253,8 +256,8 @@ class GRU(Layer):
         for t in range(t_len - 1, -1, -1):
             delta = deltas[t]
             np.add(carry, grad_tm[t], out=delta)
-            # grad_gh[t] as (3, N, H): the gate blocks of each row
-            np.multiply(coef[:, t], delta, out=grad_gh[t].reshape(n, 3, h).transpose(1, 0, 2))
+            g = grad_gh[t].reshape(n, 3, h)
+            np.multiply(coef[t].reshape(n, 3, h), delta[:, None, :], out=g)
             if t:
                 np.dot(grad_gh[t], W_hh_T, out=carry)
                 np.multiply(delta, z[t], out=scratch)
