@@ -62,6 +62,7 @@ from gymnasium.wrappers import FrameStackObservation
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.control import AStarFollower, PredictedPose, SafetyShield
 from rlnav_edu.experiments import learning_episode
+from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
 from rlnav_edu.planning import distance_field
@@ -566,7 +567,17 @@ def run_one(setting: str, seed: int, config: S0Config = FULL) -> dict[str, Any]:
     Learned settings train (:func:`train_learner`) and are scored on :func:`trip_sets`;
     ``gru-ddqn`` is also scored as the ``shared`` mode's policy through the outages.
     ``astar`` and the teleop modes only drive. Returns ``results`` and run bookkeeping.
+
+    The whole job runs with one BLAS thread (:class:`~rlnav_edu.nn.blas.BlasThreadLimit`; the
+    DQN limits only its episodes, and pre-training, checks and evaluation run between them):
+    at these sizes one thread is fastest, and the results then do not depend on how many cores
+    the machine has.
     """
+    with BlasThreadLimit(1):
+        return _run_one(setting, seed, config)
+
+
+def _run_one(setting: str, seed: int, config: S0Config) -> dict[str, Any]:
     started = time.perf_counter()
     _check_setting(setting)
     extra: dict[str, Any] = {"best_step": 0, "best_check": math.nan, "episodes": 0, "demo_steps": 0}
