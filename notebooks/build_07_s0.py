@@ -155,7 +155,38 @@ for expert in (2, 0):
     print(f"demonstrator chose {expert}: J_E = {loss:.2f}, gradient {grad.round(2)[0]}")
 """),
 md(r"""
-### S0.5 The committed run (`docs/papers/s0/`)
+### S0.5 A safeguarded robot: the shield under the policy
+
+In the `shared` mode the learned policy drives while the operator's commands are stale, from
+wherever the operator left the robot, and the operator gets it back wherever the policy left it.
+`control.SafetyShield` is the robot's own safety layer (shielding, Alshiekh et al. 2018): the policy
+ranks the commands, the shield keeps the best-ranked one whose swept footprint (radius + 3 cm, the
+command held for 2 steps) touches nothing; turns on the spot are always allowed, since a disk that is
+clear now can always turn. Below, a "policy" that always prefers *front* (then the forward arcs),
+aimed at an obstacle: alone it crashes; shielded it never touches it, and since this "policy" knows
+nothing but *front* it edges up, backs off and tries again until the time runs out. The committed run scores the shielded `shared`
+mode beside the same policy unshielded (`shared-unshielded`).
+"""),
+code(r"""
+from rlnav_edu.control import SafetyShield
+
+front_first = np.array([1.0, 0, 0, 0, 0.5, 0.5, 0, 0])   # front, then the forward arcs
+shield = SafetyShield(lobby, horizon=2, margin=0.03)
+x0, y0 = lobby.map.meta["obstacles"][0]
+side = lobby.map.meta["obstacle_size"]
+start = (x0 - 1.0, y0 + side / 2, 0.0)                    # 1 m in front of the first obstacle, facing it
+for name, act in [("alone", lambda info: int(np.argmax(front_first))),
+                  ("shielded", lambda info: shield.choose(front_first, info["pose"]))]:
+    _, info = lobby.reset(options={"start": start})
+    for t in range(60):
+        _, _, terminated, _, info = lobby.step(act(info))
+        if terminated:
+            break
+    print(f"{name:9s}: {'collision' if info['collision'] else 'no collision'} after {t + 1} steps, "
+          f"{info['path_length']:.2f} m driven")
+"""),
+md(r"""
+### S0.6 The committed run (`docs/papers/s0/`)
 
 `rlnav-edu reproduce s0` trains every learned setting on five paired seeds (keeping each run's best
 greedy check), scores it on the 50 held-out trips and on S0's protocol (4 verification starts x 3

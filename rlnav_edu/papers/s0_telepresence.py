@@ -36,8 +36,10 @@ every world and draws every outage schedule of block ``k``):
   ``gru-ddqn-delay4``: trained and evaluated at a 4-step actuation delay;
 * **outage** ``teleop-live`` (the operator over a link that never fails: the
   reference), ``teleop-stop``, ``teleop-hold``, ``shared`` (the trained ``gru-ddqn``
-  takes over while the operator's commands are stale), every held-out trip meeting
-  outages of up to 15 s.
+  takes over while the operator's commands are stale, safeguarded by a
+  :class:`~rlnav_edu.control.SafetyShield` that also guards the operator's commands) and
+  ``shared-unshielded`` (the same policy alone), every held-out trip meeting outages of
+  up to 15 s.
 
 Metrics, one value per seed, then the mean and 95% Student-t interval across seeds:
 ``success``, ``collision`` (held-out rates), ``trip_length_m`` and ``trip_time_s``
