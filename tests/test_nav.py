@@ -255,7 +255,7 @@ def test_free_steps_equal_the_motion_model_at_every_heading(robot):
     # Away from obstacles NavWorld composes the command's body-frame displacement with the
     # pose instead of calling the model; both must give the model's pose, θ wrapped.
     env = NavWorld(open_map(), robot=robot, actions="s1", start=(1.5, 1.5, 0.0), goal=(0.5, 0.5))
-    motion = env._motion
+    motion = env.motion
     for theta in [0.0, 1.0, -2.0, 3.1, -3.1, math.pi]:
         for a, (v, omega) in enumerate(env.commands):
             pose = np.array([1.5, 1.5, theta])
