@@ -164,8 +164,8 @@ ranks the commands, the shield keeps the best-ranked one whose swept footprint (
 command held for 2 steps) touches nothing; turns on the spot are always allowed, since a disk that is
 clear now can always turn. Below, a "policy" that always prefers *front* (then the forward arcs),
 aimed at an obstacle: alone it crashes; shielded it never touches it, and since this "policy" knows
-nothing but *front* it edges up, backs off and tries again until the time runs out. The committed run scores the shielded `shared`
-mode beside the same policy unshielded (`shared-unshielded`).
+nothing but *front* it edges up, backs off and tries again until the time runs out. The committed
+run scores the shielded `shared` mode beside the same policy unshielded (`shared-unshielded`).
 """),
 code(r"""
 from rlnav_edu.control import SafetyShield
@@ -178,11 +178,11 @@ start = (x0 - 1.0, y0 + side / 2, 0.0)                    # 1 m in front of the 
 for name, act in [("alone", lambda info: int(np.argmax(front_first))),
                   ("shielded", lambda info: shield.choose(front_first, info["pose"]))]:
     _, info = lobby.reset(options={"start": start})
-    for t in range(60):
+    for _ in range(60):
         _, _, terminated, _, info = lobby.step(act(info))
         if terminated:
             break
-    print(f"{name:9s}: {'collision' if info['collision'] else 'no collision'} after {t + 1} steps, "
+    print(f"{name:9s}: {'collision' if info['collision'] else 'no collision'} after {info['steps']} steps, "
           f"{info['path_length']:.2f} m driven")
 """),
 md(r"""
