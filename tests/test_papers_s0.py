@@ -118,3 +118,24 @@ def test_quick_reproduction_runs_end_to_end_and_writes_every_file(tmp_path):
     seeds = {s: sorted(runs.loc[runs["setting"] == s, "seed"]) for s in s0.LEARNED}
     assert all(v == seeds["ddqn"] for v in seeds.values())  # paired seeds
     assert math.isfinite(float(report.tables["meta"].set_index("key").loc["total_wall_s", "value"]))
+
+
+class FixedQ:
+    """An 'agent' whose Q-values prefer front (0), then left-front (4)."""
+
+    def q_values(self, obs):
+        return np.array([2.0, 0.0, 0.1, 0.1, 1.0, 0.5, 0.0, 0.0])
+
+
+def test_the_shielded_policy_takes_the_best_safe_command_and_the_operator_replans():
+    from rlnav_edu.control import SafetyShield
+    from rlnav_edu.worlds.hospital import HospitalLobby
+
+    lobby = HospitalLobby()
+    policy = s0.ShieldedPolicy(FixedQ(), SafetyShield(lobby, **s0.FULL.shield))
+    assert policy(None, {"pose": (6.0, 4.9, 0.0)}) == 0          # open floor: the greedy command
+    x0, y0 = lobby.map.meta["obstacles"][0]
+    facing = (x0 - lobby.radius - 0.05, y0 + 0.6, 0.0)             # 5 cm from an obstacle, facing it
+    assert policy(None, {"pose": facing}) not in (0, 4, 5)        # no forward command is safe there
+    assert s0.operator_for(lobby).replan_distance == s0.REPLAN_DISTANCE
+    assert s0.FULL.shield == {"horizon": 2, "margin": 0.03}
