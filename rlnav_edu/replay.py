@@ -156,6 +156,14 @@ class CollisionReplay:
         A transition whose reward equals this is a collision (S1's rule), unless
         :meth:`add` is told explicitly with ``collision=``.
     obs_dtype : numpy dtype
+    n_step : int, default 1
+        n-step transitions as :class:`ReplayBuffer`'s, from one window over both rings: a
+        transition goes to the collision ring when its window reaches a collision (so the
+        last ``min(n, episode length)`` transitions of an episode that ends in one), to the
+        regular ring otherwise (a collision that does not end the episode closes the open
+        windows at its step). ``n_step=1`` is S1's replay: the collision itself.
+    gamma : float, default 0.99
+        Only used to sum n-step returns.
     """
 
     def __init__(
@@ -168,13 +176,16 @@ class CollisionReplay:
         collision_reward=None,
         obs_dtype=np.float32,
         gamma=0.99,
+        n_step=1,
     ):
         collision_capacity = max(int(capacity) // 2, 1) if collision_capacity is None else collision_capacity
-        self.regular = ReplayBuffer(capacity, obs_shape, obs_dtype=obs_dtype, gamma=gamma)
-        self.collisions = ReplayBuffer(collision_capacity, obs_shape, obs_dtype=obs_dtype, gamma=gamma)
+        self.regular = ReplayBuffer(capacity, obs_shape, obs_dtype=obs_dtype, gamma=gamma, n_step=n_step)
+        self.collisions = ReplayBuffer(collision_capacity, obs_shape, obs_dtype=obs_dtype, gamma=gamma,
+                                       n_step=n_step)
         self.collision_batch = int(collision_batch)
         self.collision_reward = None if collision_reward is None else float(collision_reward)
-        self.n_step = 1
+        self.n_step, self.gamma = self.regular.n_step, self.regular.gamma
+        self._pending: list[tuple] = []  # the open n-step window: (obs, action, reward)
 
     def __len__(self) -> int:
         return len(self.regular) + len(self.collisions)
@@ -186,8 +197,28 @@ class CollisionReplay:
     def add(self, obs, action, reward, next_obs, terminated, truncated=False, collision=None) -> None:
         if collision is None:
             collision = self.collision_reward is not None and reward == self.collision_reward
-        ring = self.collisions if collision else self.regular
-        ring.add(obs, action, reward, next_obs, terminated, truncated)
+        if self.n_step == 1:
+            ring = self.collisions if collision else self.regular
+            ring.add(obs, action, reward, next_obs, terminated, truncated)
+            return
+        self._pending.append((obs, action, reward))
+        if terminated or truncated:  # flush: every open window ends at this step
+            ring = self.collisions if collision else self.regular
+            while self._pending:
+                self._emit(ring, next_obs, bool(terminated))
+        elif collision:  # a collision that does not end the episode: only its own window knows
+            ring = self.collisions
+            while self._pending:
+                self._emit(ring, next_obs, False)
+        elif len(self._pending) == self.n_step:
+            self._emit(self.regular, next_obs, False)
+
+    def _emit(self, ring: ReplayBuffer, next_obs, terminated: bool) -> None:
+        obs, action, _ = self._pending[0]
+        rewards = [r for _, _, r in self._pending]
+        ring._store(obs, action, n_step_return(rewards, self.gamma), next_obs, terminated,
+                    self.gamma ** len(rewards))
+        self._pending.pop(0)
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``collision_batch`` collisions (if any are stored) and the rest from the regular ring."""

@@ -439,7 +439,23 @@ def test_demonstrations_are_kept_apart_mixed_into_minibatches_and_pull_the_greed
     assert (batch["actions"][batch["demo"]] == 2).all()
     with pytest.raises(ValueError, match="demo_batch must be smaller than batch_size=16"):
         DQN(3, 4, batch_size=16, demo_batch=16)
-    with pytest.raises(ValueError, match="need replay 'uniform' or 'frames'"):
+    with pytest.raises(ValueError, match="need replay 'uniform', 'frames' or 'collision'"):
         DQN(3, 4, demo_batch=4, replay="prioritized")
     with pytest.raises(ValueError, match="no demonstrations stored"):
         DQN(3, 4).pretrain(5)
+
+
+def test_collision_replay_with_n_step_returns_and_demonstrations():
+    rng = np.random.default_rng(0)
+    agent = DQN(3, 4, batch_size=16, demo_batch=4, replay="collision", n_step=3, seed=0,
+                replay_kwargs={"collision_reward": -10.0, "collision_batch": 6})
+    for _ in range(10):
+        agent.add_demonstration(rng.standard_normal(3), 1, 0.0, rng.standard_normal(3), False)
+    for k in range(40):
+        reward = -10.0 if k % 10 == 9 else 0.0
+        agent.replay.add(rng.standard_normal(3), 0, reward, rng.standard_normal(3), reward == -10.0)
+    assert len(agent.replay.collisions) == 4 * 3 and agent.replay.n_step == 3
+    batch = agent._sample(16)
+    assert batch["demo"].sum() == 4 and (batch["actions"][batch["demo"]] == 1).all()
+    assert "discount" in batch and batch["obs"].shape == (16, 3)
+    assert np.isfinite(agent.update(batch)["loss"])

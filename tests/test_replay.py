@@ -156,3 +156,33 @@ def test_prioritized_weights_and_beta_annealing():
     assert replay.beta == 1.0
     # a new transition enters with the largest priority so far
     assert replay.tree[(replay.pos - 1) % 8] == pytest.approx(replay.max_priority)
+
+
+def test_n_step_collision_replay_routes_replay_buffers_transitions_by_their_window():
+    """The same n-step transitions as ReplayBuffer(n_step=3); those reaching the collision are apart."""
+    gamma = 0.9
+    replay = CollisionReplay(100, 1, collision_reward=-10.0, n_step=3, gamma=gamma)
+    plain = ReplayBuffer(100, 1, n_step=3, gamma=gamma)
+    episodes = [[-0.1] * 6 + [-10.0], [-0.1] * 5, [-0.1, -10.0]]  # collision, time limit, early collision
+    t = 0
+    for rewards in episodes:
+        for k, reward in enumerate(rewards):
+            last = k == len(rewards) - 1
+            collided = reward == -10.0
+            step = (np.array([t]), t % 4, reward, np.array([t + 1]), last and collided, last and not collided)
+            replay.add(*step)
+            plain.add(*step)
+            t += 1
+    assert len(replay) == len(plain) == 14
+    # collisions: the last 3 of the first episode and both of the third
+    collided = sorted(replay.collisions.obs[: len(replay.collisions), 0].tolist())
+    assert collided == [4.0, 5.0, 6.0, 12.0, 13.0]
+    for ring in (replay.regular, replay.collisions):
+        for i in range(len(ring)):
+            j = int(np.flatnonzero(plain.obs[: len(plain), 0] == ring.obs[i, 0])[0])
+            for name in ("actions", "rewards", "next_obs", "terminated", "discount"):
+                np.testing.assert_array_equal(getattr(ring, name)[i], getattr(plain, name)[j])
+    np.testing.assert_allclose(replay.collisions.rewards[:3], [-0.1 - 0.09 - 8.1, -0.1 - 9.0, -10.0],
+                               rtol=1e-6)
+    batch = replay.sample(8, np.random.default_rng(0))
+    assert "discount" in batch and batch["collision"].sum() == min(replay.collision_batch, 8)

@@ -288,9 +288,9 @@ class DQN(Agent):
         if self.demo_batch >= self.batch_size:
             raise ValueError(f"DQN: demo_batch must be smaller than batch_size={self.batch_size}, "
                              f"got {demo_batch}")
-        if self.demo_batch and replay not in ("uniform", "frames"):
-            raise ValueError(f"DQN: demonstrations (demo_batch > 0) need replay 'uniform' or 'frames', "
-                             f"got {replay!r}")
+        if self.demo_batch and replay not in ("uniform", "frames", "collision"):
+            raise ValueError(f"DQN: demonstrations (demo_batch > 0) need replay 'uniform', 'frames' or "
+                             f"'collision', got {replay!r}")
         if not (math.isfinite(demo_margin) and demo_margin >= 0 and math.isfinite(demo_weight)
                 and demo_weight >= 0):
             raise ValueError(f"DQN: need demo_margin >= 0 and demo_weight >= 0, got {demo_margin}, "
@@ -336,9 +336,7 @@ class DQN(Agent):
     def _make_replay(self):
         kwargs = dict(self.replay_kwargs)
         if self.replay_kind == "collision":
-            if self.n_step != 1:
-                raise ValueError("DQN: collision replay supports n_step=1 only")
-            return CollisionReplay(self.buffer_size, self.obs_shape, gamma=self.gamma,
+            return CollisionReplay(self.buffer_size, self.obs_shape, gamma=self.gamma, n_step=self.n_step,
                                    obs_dtype=self.obs_dtype, **kwargs)
         if self.replay_kind == "frames" and len(self.obs_shape) < 2:
             raise ValueError(f"DQN: replay='frames' needs stacked observations (k, ...), "
