@@ -43,6 +43,18 @@ def n_step_return(rewards, gamma: float) -> float:
     return total
 
 
+def _pop_window_head(pending: list, gamma: float) -> tuple:
+    r"""Close the oldest step of an open n-step window ``[(obs, action, reward), ...]``.
+
+    Returns ``(obs, action, G, discount)``: its n-step return over the rewards in the
+    window (:func:`n_step_return`) and :math:`\gamma^k` for the k rewards; pops it.
+    """
+    obs, action, _ = pending[0]
+    rewards = [r for _, _, r in pending]
+    pending.pop(0)
+    return obs, action, n_step_return(rewards, gamma), gamma ** len(rewards)
+
+
 class ReplayBuffer:
     r"""Uniform experience replay on a ring of preallocated arrays.
 
@@ -100,11 +112,8 @@ class ReplayBuffer:
             self._emit(next_obs, False)
 
     def _emit(self, next_obs, terminated):
-        obs, action, _ = self._pending[0]
-        rewards = [r for _, _, r in self._pending]
-        discount = self.gamma ** len(rewards)
-        self._store(obs, action, n_step_return(rewards, self.gamma), next_obs, terminated, discount)
-        self._pending.pop(0)
+        obs, action, ret, discount = _pop_window_head(self._pending, self.gamma)
+        self._store(obs, action, ret, next_obs, terminated, discount)
 
     def _store(self, obs, action, reward, next_obs, terminated, discount) -> int:
         i = self.pos
@@ -214,11 +223,8 @@ class CollisionReplay:
             self._emit(self.regular, next_obs, False)
 
     def _emit(self, ring: ReplayBuffer, next_obs, terminated: bool) -> None:
-        obs, action, _ = self._pending[0]
-        rewards = [r for _, _, r in self._pending]
-        ring._store(obs, action, n_step_return(rewards, self.gamma), next_obs, terminated,
-                    self.gamma ** len(rewards))
-        self._pending.pop(0)
+        obs, action, ret, discount = _pop_window_head(self._pending, self.gamma)
+        ring._store(obs, action, ret, next_obs, terminated, discount)
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``collision_batch`` collisions (if any are stored) and the rest from the regular ring."""
