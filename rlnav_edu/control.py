@@ -151,17 +151,19 @@ class PurePursuit:
             self._progress = self._project(x, y)
         return self._point_at(self._progress + self.look_ahead)
 
-    def curvature(self, pose) -> tuple[float, float]:
-        r"""``(κ [1/m], α [rad])``: the pure-pursuit curvature :math:`2 \sin\alpha / L_d` and the bearing."""
-        qx, qy = self.target(pose).tolist()
+    def curvature(self, pose, target=None) -> tuple[float, float]:
+        r"""``(κ [1/m], α [rad])``: the pure-pursuit curvature :math:`2 \sin\alpha / L_d` and the bearing
+        (towards ``target``, default :meth:`target` of ``pose``)."""
+        qx, qy = (self.target(pose) if target is None else np.asarray(target, dtype=float)).tolist()
         x, y, theta = (float(v) for v in pose[:3])
         alpha = wrap_angle_float(math.atan2(qy - y, qx - x) - theta)
         distance = math.hypot(qx - x, qy - y)
         return (2.0 * math.sin(alpha) / distance if distance > 1e-9 else 0.0), alpha
 
-    def __call__(self, pose) -> int:
-        """The action (index into ``commands``) for ``pose`` = (x, y, θ)."""
-        kappa, alpha = self.curvature(pose)
+    def __call__(self, pose, target=None) -> int:
+        """The action (index into ``commands``) for ``pose`` = (x, y, θ); ``target``: the look-ahead
+        point if :meth:`target` has just been called on this pose."""
+        kappa, alpha = self.curvature(pose, target)
         if abs(alpha) > self.turn_angle:
             spin = self._turn_left if alpha > 0 else self._turn_right
             if spin is not None:
@@ -259,13 +261,15 @@ class AStarFollower:
     def __call__(self, info: dict[str, Any]) -> int:
         """The action for ``info["pose"]`` (planning again first if the robot is off the path)."""
         pose = info["pose"]
-        if self.replan_distance < math.inf:
-            self.pursuit.target(pose)  # updates the projection and the deviation
-            if self.pursuit.deviation > self.replan_distance:
-                self.waypoints = self.plan(pose, info["goal"])
-                self.pursuit.reset(self.waypoints)
-                self.replans += 1
-        return self.pursuit(pose)
+        if self.replan_distance == math.inf:
+            return self.pursuit(pose)
+        target = self.pursuit.target(pose)  # updates the projection and the deviation
+        if self.pursuit.deviation > self.replan_distance:
+            self.waypoints = self.plan(pose, info["goal"])
+            self.pursuit.reset(self.waypoints)
+            self.replans += 1
+            target = None  # follow the new path from its start
+        return self.pursuit(pose, target)
 
 
 class PredictedPose:
@@ -378,12 +382,17 @@ class SafetyShield:
                              "is always safe")
         longest = max(abs(v) for v, _ in self.commands) * self.horizon * float(world.dt)
         self._far = float(world.radius) + self.margin + longest
+        self._twists = np.array(self.commands)  # for filter: (n, 2) and the scale of each column
+        self._twist_scale = np.maximum(np.abs(self._twists).max(axis=0), 1e-12)
 
-    def _free(self, pose, action: int, radius: float, duration: float) -> bool:
-        v, omega = self.commands[action]
-        _, collided, _ = collision.sweep_arc(self.world.map, pose, v, omega, duration, radius,
-                                             motion=self.world.motion(action))
-        return not collided
+    def _free(self, pose, radius: float, duration: float) -> np.ndarray:
+        """Bool mask: the commands whose disk of ``radius`` swept over ``duration`` [s] touches nothing."""
+        free = []
+        for action, (v, omega) in enumerate(self.commands):
+            _, collided, _ = collision.sweep_arc(self.world.map, pose, v, omega, duration, radius,
+                                                 motion=self.world.motion(action))
+            free.append(not collided)
+        return np.array(free)
 
     def safe(self, pose) -> np.ndarray:
         """Bool mask ``(n_commands,)``: the commands proven safe at ``pose`` (the first tier)."""
@@ -392,8 +401,7 @@ class SafetyShield:
         if collision.clearance_lower_bound(self.world.map, float(pose[0]), float(pose[1]),
                                            self._far) >= self._far:
             return np.ones(n, dtype=bool)
-        radius, duration = float(self.world.radius) + self.margin, self.horizon * float(self.world.dt)
-        return np.array([self._free(pose, a, radius, duration) for a in range(n)])
+        return self._free(pose, float(self.world.radius) + self.margin, self.horizon * float(self.world.dt))
 
     def choose(self, scores, pose) -> int:
         """The best-scored command of the first non-empty tier (class docstring); ``scores`` (n,)."""
@@ -403,8 +411,7 @@ class SafetyShield:
         allowed = self.safe(pose)
         if not allowed.any():
             pose = np.asarray(pose, dtype=float).reshape(3)
-            radius, dt = float(self.world.radius), float(self.world.dt)
-            allowed = np.array([self._free(pose, a, radius, dt) for a in range(len(self.commands))])
+            allowed = self._free(pose, float(self.world.radius), float(self.world.dt))
             if not allowed.any():
                 allowed = self.turns
         return int(np.flatnonzero(allowed)[np.argmax(scores[allowed])])
@@ -420,9 +427,8 @@ class SafetyShield:
         if not 0 <= action < len(self.commands):
             raise ValueError(f"SafetyShield.filter: action {action!r} is outside the {len(self.commands)} "
                              "commands")
-        twists = np.array(self.commands)
-        scale = np.maximum(np.abs(twists).max(axis=0), 1e-12)
-        distance = np.hypot(*((twists - twists[action]) / scale).T)
+        twists = self._twists
+        distance = np.hypot(*((twists - twists[action]) / self._twist_scale).T)
         return self.choose(-distance, pose)
 
     def __call__(self, action: int, info: dict[str, Any]) -> int:
