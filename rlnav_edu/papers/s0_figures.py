@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pandas as pd
 
+from rlnav_edu.papers.s0_telepresence import DELAY_SETTINGS, OUTAGE_SETTINGS, TRIP_SETTINGS
+
 __all__ = ["make_figures", "plot_checks", "plot_headline", "plot_trips"]
 
 _BLOCKS = (
-    ("trips (no delay)", ("astar", "ddqn", "history-ddqn", "gru-ddqn")),
-    ("4-step actuation delay",
-     ("ddqn-delay4", "ddqn-augmented-delay4", "history-ddqn-delay4", "gru-ddqn-delay4")),
-    ("link outages up to 15 s", ("teleop-live", "teleop-stop", "teleop-hold", "shared", "shared-unshielded")),
+    ("trips (no delay)", TRIP_SETTINGS),
+    ("4-step actuation delay", DELAY_SETTINGS),
+    ("link outages up to 15 s", OUTAGE_SETTINGS),
 )
 
 

@@ -553,8 +553,8 @@ def outage_trips(mode: str, seed: int, config: S0Config, act=None, history: bool
     live = {**config.outages, "mean_gap": math.inf, "first_at": None}
     config_used = config if mode != "live" else replace(config, outages=live)
     env = _outage_env(link_mode, config_used, history, shielded=agent is not None)
-    if agent is not None:
-        act = ShieldedPolicy(agent, SafetyShield(env.unwrapped, **config.shield))
+    if agent is not None:  # the guard's shield ranks the policy's commands too
+        act = ShieldedPolicy(agent, env.get_wrapper_attr("guard"))
     act = act if act is not None else (lambda obs, info: 0)  # the wrapper ignores it unless shared
     rows = []
     for i in range(config.outage_trips):
