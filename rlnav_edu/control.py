@@ -8,7 +8,9 @@ shortcuts it to line-of-sight segments (:func:`~rlnav_edu.planning.smooth_path`)
 follows it. Both read only poses and maps: no world is imported, so they drive any
 :class:`~rlnav_edu.worlds.nav.NavWorld` (seed S0's A* baseline in the hospital lobby).
 :class:`PredictedPose` compensates an operator for an actuation delay; :class:`SafetyShield`
-vetoes the commands of any policy that would drive the footprint into an obstacle.
+vetoes the commands of any policy that would drive the footprint into an obstacle;
+:class:`LocalGoalFollower` pursues a world's local goal behind such a shield (seed S1's
+scripted operator).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from rlnav_edu.kinematics import diff_drive_exact, wrap_angle_float
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.planning import astar, smooth_path
 
-__all__ = ["AStarFollower", "PredictedPose", "PurePursuit", "SafetyShield"]
+__all__ = ["AStarFollower", "LocalGoalFollower", "PredictedPose", "PurePursuit", "SafetyShield"]
 
 
 def _positive(owner: str, value, name: str, unit: str) -> float:
@@ -435,3 +437,44 @@ class SafetyShield:
         """:meth:`filter` on ``info["pose"]``: the shield as a :class:`~rlnav_edu.worlds.wrappers.TeleopLink`
         ``guard``."""
         return self.filter(action, info["pose"])
+
+
+class LocalGoalFollower:
+    r"""Pure pursuit of the world's *local goal*, safeguarded: a scripted operator for worlds with one.
+
+    Worlds with a local goal (:class:`~rlnav_edu.worlds.greenhouse.Greenhouse`,
+    :class:`~rlnav_edu.worlds.hospital.HospitalLobby`) put in ``info["local_goal"]`` the point
+    a fixed look-ahead along the shortest collision-free path to the goal (read from the
+    distance field). Pursuing that point (:class:`PurePursuit` with the local goal as its
+    look-ahead point :math:`q`) follows the shortest path without planning one; the
+    :class:`SafetyShield` bends the rare command that would clip a corner
+    (:meth:`SafetyShield.filter`). No state beyond the pursuit's quantisation residual: the
+    follower can take over at any pose (``reset(info)`` clears the residual).
+
+    Parameters
+    ----------
+    world : NavWorld
+        The world driven (its ``commands``, ``dt``, ``radius``, map and motion model).
+    turn_angle : float, default π/4
+        :class:`PurePursuit`'s bearing [rad] beyond which the robot turns on the spot.
+    horizon, margin : int, float
+        :class:`SafetyShield`'s look-ahead [steps] and clearance [m]; ``shield=False`` drives
+        unshielded.
+    shield : bool, default True
+    """
+
+    def __init__(self, world, *, turn_angle: float = math.pi / 4, horizon: int = 2, margin: float = 0.0,
+                 shield: bool = True) -> None:
+        world = getattr(world, "unwrapped", world)
+        self.pursuit = PurePursuit(world.commands, turn_angle=turn_angle, dt=world.dt)
+        self.shield = SafetyShield(world, horizon=horizon, margin=margin) if shield else None
+
+    def reset(self, info: dict[str, Any] | None = None) -> None:
+        """Start a trip (clears the pursuit's residual; ``info`` is accepted for the operator protocol)."""
+        self.pursuit.residual = 0.0
+
+    def __call__(self, info: dict[str, Any]) -> int:
+        """The action for ``info["pose"]`` towards ``info["local_goal"]``."""
+        pose = info["pose"]
+        action = self.pursuit(pose, info["local_goal"])
+        return action if self.shield is None else self.shield.filter(action, pose)

@@ -253,3 +253,38 @@ def test_safety_shield_rejects_bad_arguments(env):
         SafetyShield(object())
     with pytest.raises(ValueError, match="3 scores for 8 commands"):
         SafetyShield(env).choose(np.zeros(3), (6.0, 4.0, 0.0))
+
+
+def _follow(env, follower, options, seed):
+    _, info = env.reset(seed=seed, options=options)
+    follower.reset(info)
+    while True:
+        _, _, terminated, truncated, info = env.step(follower(info))
+        if terminated or truncated:
+            return info
+
+
+def test_local_goal_follower_drives_the_greenhouse_held_out_pairs_without_a_collision():
+    from rlnav_edu.control import LocalGoalFollower
+    from rlnav_edu.worlds.greenhouse import Greenhouse
+
+    env = Greenhouse()
+    follower = LocalGoalFollower(env)
+    assert follower.shield is not None and follower.pursuit.commands == env.commands
+    for k, pair in enumerate(env.eval_pairs[:25]):
+        info = _follow(env, follower, {"start": pair[:3], "goal": pair[3:]}, k)
+        assert info["is_success"] and not info["collision"], k
+    # unshielded, pure pursuit of the local goal clips the plants in the 0.23 m aisles
+    bare = LocalGoalFollower(env, shield=False)
+    outcomes = [_follow(env, bare, {"start": p[:3], "goal": p[3:]}, k)["collision"]
+                for k, p in enumerate(env.eval_pairs[:25])]
+    assert any(outcomes)
+
+
+def test_local_goal_follower_takes_over_anywhere_in_the_lobby(env):
+    from rlnav_edu.control import LocalGoalFollower
+
+    follower = LocalGoalFollower(env)
+    for j, start in enumerate(VERIFICATION_STARTS):
+        info = _follow(env, follower, {"start": start}, j)
+        assert info["is_success"] and not info["collision"], j

@@ -55,6 +55,28 @@ def test_collision_minibatches_hold_exactly_32_collisions_once_32_are_stored():
         assert not np.any(batch["rewards"][~batch["collision"]] == -10.0)
 
 
+def test_demonstrations_are_the_operators_training_trips_kept_apart():
+    env = Greenhouse()
+    agent = s1.make_agent("collision-replay", 0, s1.QUICK)
+    assert agent.demo_batch == 16 and agent.demos is None
+    added = s1.demonstrations(agent, env, 4, seed=50_000)
+    assert added == len(agent.demos) > 0 and len(agent.replay) == 0  # apart from the replay
+    assert agent.steps == 0  # demonstrations are not the learner's steps
+    # the shielded operator never collides: its trips end at the goal (+10) or time out
+    # (trip 3 of this seed turns in a row end until the 400-step limit; 199 of 200 reach the goal)
+    rewards = agent.demos.rewards[: len(agent.demos)]
+    done = agent.demos.terminated[: len(agent.demos)]
+    np.testing.assert_array_equal(rewards[done], 10.0)
+    assert done.sum() == 3 and not np.any(rewards == -10.0)
+    assert isinstance(s1.operator_for(env), type(s1.operator_for(Greenhouse(eval_pairs=False))))
+    # the same seed gives the same demonstrations
+    again = s1.make_agent("collision-replay", 0, s1.QUICK)
+    assert s1.demonstrations(again, env, 4, seed=50_000) == added
+    np.testing.assert_array_equal(again.demos.actions[:added], agent.demos.actions[:added])
+    with pytest.raises(ValueError, match=r"S1Config\.demo_trips must be an integer >= 0"):
+        s1.S1Config(demo_trips=-1)
+
+
 def test_evaluate_pairs_scores_spl_from_the_driven_path():
     env = Greenhouse(eval_pairs=False)
 

@@ -19,6 +19,10 @@ training length. Here:
   the collision memory) and ``uniform-replay`` (one uniform memory) on the lean
   network :data:`LEAN_NET`, and ``paper-net``: the collision replay on the thesis's
   full network, on as many seeds as the budget allows;
+* every replay starts with the scripted operator's :func:`demonstrations` (pure pursuit of
+  the local goal behind a safety shield, :class:`~rlnav_edu.control.LocalGoalFollower`),
+  kept apart and learnt with DQfD's large-margin loss after a pre-training phase (Hester
+  et al. 2018): ours, not the thesis's, the same demonstrations for every setting of a seed;
 * every ``check_every`` steps the greedy policy is scored on fixed *check* pairs
   (disjoint from the held-out set) and the best check's weights are kept; after
   training that policy is scored greedily on the 100 held-out pairs
@@ -47,7 +51,9 @@ import numpy as np
 import pandas as pd
 
 from rlnav_edu.agents.dqn import DQN
+from rlnav_edu.control import LocalGoalFollower
 from rlnav_edu.experiments import learning_episode
+from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.network import TwoStreamNet
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
@@ -67,10 +73,12 @@ __all__ = [
     "SYSTEM",
     "S1Config",
     "committed_dir",
+    "demonstrations",
     "evaluate_pairs",
     "load_committed",
     "make_agent",
     "network_config",
+    "operator_for",
     "paired_differences",
     "per_seed_metrics",
     "run",
@@ -111,10 +119,13 @@ AGENT: dict = {
     "learning_starts": 2_000,
     "train_freq": 2,
     "target_update": 1_000,
-    "epsilon": (1.0, 0.05, 20_000),
+    "epsilon": (0.5, 0.05, 10_000),
     "loss": "huber",
     "max_grad_norm": 10.0,
     "lr_decay": (500, 0.99),
+    "demo_batch": 16,
+    "demo_margin": 0.8,
+    "demo_weight": 1.0,
 }
 
 
@@ -150,25 +161,36 @@ class S1Config:
         Seeds of ``paper-net`` (the first of the same seeds).
     check_seed : int
         Seed of the check set; the protocol set of seed ``k`` comes from ``protocol_seed + k``.
+    demo_trips : int
+        The scripted operator's trips (:func:`demonstrations`) put in each replay before
+        training (0: none, the thesis's setting).
+    pretrain_updates : int
+        DQfD's pre-training updates on the demonstrations alone (:meth:`DQN.pretrain`).
+    demo_seed : int
+        The demonstration trips of seed ``k`` start from ``demo_seed + 1000 k`` (training draws,
+        never a held-out pair).
     world : dict
         Keyword arguments of :class:`Greenhouse` for training and evaluation.
     agent : dict
         Keyword arguments of :class:`DQN` beside the network and seed.
     """
 
-    steps: int = 100_000
-    paper_net_steps: int = 60_000
+    steps: int = 40_000
+    paper_net_steps: int = 30_000
     paper_net_train_freq: int = 4
-    check_every: int = 5_000
-    check_from: int = 20_000
-    check_pairs: int = 40
+    check_every: int = 2_500
+    check_from: int = 5_000
+    check_pairs: int = 100
     eval_pairs: int = 100
     protocol_episodes: int = 30
     trajectories: int = 6
     seeds: int = 5
-    paper_net_seeds: int = 1
+    paper_net_seeds: int = 2
     check_seed: int = 7_001
     protocol_seed: int = 30_000
+    demo_trips: int = 100
+    pretrain_updates: int = 2_000
+    demo_seed: int = 50_000
     world: dict = field(default_factory=dict)
     agent: dict = field(default_factory=lambda: dict(AGENT))
 
@@ -186,6 +208,10 @@ class S1Config:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"S1Config.{name} must be a positive integer, got {value!r}")
+        for name in ("demo_trips", "pretrain_updates"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"S1Config.{name} must be an integer >= 0, got {value!r}")
         if not 0 <= self.paper_net_seeds <= self.seeds:
             raise ValueError(
                 f"S1Config.paper_net_seeds must lie in [0, seeds={self.seeds}], got {self.paper_net_seeds!r}"
@@ -206,8 +232,10 @@ QUICK = S1Config(
     trajectories=2,
     seeds=2,
     paper_net_seeds=1,
+    demo_trips=2,
+    pretrain_updates=20,
     world={"max_steps": 60},
-    agent={**AGENT, "learning_starts": 300, "epsilon": (1.0, 0.05, 1_000)},
+    agent={**AGENT, "learning_starts": 300, "epsilon": (0.5, 0.05, 1_000)},
 )
 
 
@@ -309,14 +337,56 @@ def evaluate_pairs(
     return pd.DataFrame(rows)
 
 
+def operator_for(env) -> LocalGoalFollower:
+    """The scripted operator of the demonstrations: pure pursuit of ``env``'s local goal behind a
+    :class:`~rlnav_edu.control.SafetyShield` (:class:`~rlnav_edu.control.LocalGoalFollower`)."""
+    return LocalGoalFollower(env)
+
+
+def demonstrations(agent: DQN, env: Greenhouse, trips: int, seed: int) -> int:
+    """Put ``trips`` of the scripted operator's trips into ``agent``'s demonstration store.
+
+    Trip ``k`` starts from ``env.reset(seed=seed + k)`` (a training draw: never a held-out
+    pair); every transition is stored as the learner would store it, apart from its replay
+    (:meth:`DQN.add_demonstration`: DQfD, Hester et al. 2018, with its large-margin loss).
+    Returns the number of transitions added.
+    """
+    operator = operator_for(env)
+    added = 0
+    for k in range(trips):
+        obs, info = env.reset(seed=seed + k)
+        operator.reset(info)
+        while True:
+            action = operator(info)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            agent.add_demonstration(obs, action, reward, next_obs, terminated, truncated)
+            added += 1
+            obs = next_obs
+            if terminated or truncated:
+                break
+    return added
+
+
 def run_one(setting: str, seed: int, config: S1Config = FULL) -> dict[str, Any]:
     """Train one (setting, seed) DDQN, keep its best check, score it; module-level for process pools.
 
-    Returns ``results`` (evaluation rows of the held-out and protocol sets), ``checks``
-    (step, check success), ``curve`` (per training episode: step, success, collision,
-    return), ``train_s`` (seconds of training, checks excluded), ``wall_s``,
-    ``best_step`` and ``steps``.
+    The replay starts with the operator's :func:`demonstrations` and DQfD's pre-training
+    (``config.demo_trips``, ``config.pretrain_updates``); then ε-greedy training with a greedy
+    check every ``check_every`` steps, the best check's weights kept. Returns ``results``
+    (evaluation rows of the held-out and protocol sets), ``checks`` (step, check success),
+    ``curve`` (per training episode: step, success, collision, return), ``train_s`` (seconds
+    of demonstrations, pre-training and training, checks excluded), ``wall_s``,
+    ``best_step``, ``steps`` and ``demo_steps``.
+
+    The whole job runs with one BLAS thread (:class:`~rlnav_edu.nn.blas.BlasThreadLimit`; the
+    DQN limits only its episodes, and pre-training, checks and evaluation run between them):
+    the results then do not depend on how many cores the machine has.
     """
+    with BlasThreadLimit(1):
+        return _run_one(setting, seed, config)
+
+
+def _run_one(setting: str, seed: int, config: S1Config) -> dict[str, Any]:
     started = time.perf_counter()
     _check_setting(setting)
     env = Greenhouse(**config.world)
@@ -325,8 +395,13 @@ def run_one(setting: str, seed: int, config: S1Config = FULL) -> dict[str, Any]:
     check_set = held_out_pairs(config.check_pairs, config.check_seed, **_geometry(config))
     check_env = Greenhouse(**config.world, eval_pairs=False)
     checks, curve = [], []
+    tick = time.perf_counter()
+    n_demo = demonstrations(agent, env, config.demo_trips, config.demo_seed + 1_000 * seed)
+    if n_demo and config.pretrain_updates:
+        agent.pretrain(config.pretrain_updates)
+    train_s = time.perf_counter() - tick
     best = (-1.0, 0, agent.online.flat_params.copy())
-    train_s, next_check = 0.0, max(config.check_from, config.check_every)
+    next_check = max(config.check_from, config.check_every)
     env.reset(seed=seed)
     episode = 0
     while agent.steps < budget:
@@ -403,6 +478,7 @@ def run_one(setting: str, seed: int, config: S1Config = FULL) -> dict[str, Any]:
         "best_check": best[0],
         "steps": agent.steps,
         "episodes": episode,
+        "demo_steps": n_demo,
         "parameters": int(agent.online.flat_params.size),
     }
 
@@ -730,6 +806,7 @@ def run(
                 "train_s": o["train_s"],
                 "wall_s": o["wall_s"],
                 "steps_per_s": o["steps"] / o["train_s"],
+                "demo_steps": o["demo_steps"],
             }
             for o in ordered
         ]
