@@ -138,12 +138,53 @@ print(f"stored: {len(agent.replay.regular)} regular, {len(agent.replay.collision
       f"({share:.1%}); collisions in a minibatch of 64: {batch['collision'].sum()}")
 """),
 md(r"""
-### S1.4 The committed run (`docs/papers/s1/`)
+### S1.4 The operator's demonstrations
+
+Without help, our DDQN reached only about half the held-out goals (the run before this one: 0.53):
+most failures were *stalls*, the greedy policy turning left and right on the spot. The thesis gives
+no training length; on a CPU budget we start every replay with a scripted operator's trips.
+`control.LocalGoalFollower` pursues the local goal (pure pursuit) behind a `SafetyShield` and reaches
+all 100 held-out goals. Its transitions are kept apart from the replay and learnt with DQfD's loss
+(Hester et al. 2018): the TD loss plus a *large margin* that pushes the demonstrated action's value
+above every other action's by $m = 0.8$,
+$J_E = \max_a [Q(s, a) + m\,[a \ne a_E]] - Q(s, a_E)$, first alone (pre-training), then in 16 of
+every 64 samples. Below: a few trips and a short pre-training on them alone, with no step of the
+learner's own. The committed run uses 100 trips and 2,000 updates; that policy alone reached 0.84 of the
+held-out goals, and training on its own steps took it to about 0.96 (`docs/papers.md`).
+"""),
+code(r"""
+operator = s1.operator_for(house)
+obs, info = house.reset(seed=0, options={"pair": 7})
+operator.reset(info)
+demo_poses = [info["pose"]]
+while True:
+    obs, reward, terminated, truncated, info = house.step(operator(info))
+    demo_poses.append(info["pose"])
+    if terminated or truncated:
+        break
+print("operator on pair 7:", "goal" if info["is_success"] else "failure", f"in {info['steps']} steps")
+
+learner = s1.make_agent("collision-replay", 0, s1.QUICK)
+added = s1.demonstrations(learner, house, trips=20, seed=50_000)
+scores = {}
+for label, updates in (("untrained", 0), ("after 300 pre-training updates", 300)):
+    if updates:
+        learner.pretrain(updates)
+    frame = s1.evaluate_pairs(learner, house, house.eval_pairs[:12], seed=20_000)
+    scores[label] = frame["success"].mean()
+print(f"{added} demonstrated transitions; greedy success on 12 held-out pairs:",
+      {k: round(float(v), 2) for k, v in scores.items()})
+fig, ax = plt.subplots(figsize=(5.5, 4.6))
+plot_trajectory(house.map, np.array(demo_poses), ax=ax, goal=house.goal_xy, radius=house.radius)
+ax.set_title("the shielded local-goal follower (the demonstrator), pair 7", fontsize=9);
+"""),
+md(r"""
+### S1.5 The committed run (`docs/papers/s1/`)
 
 `rlnav-edu reproduce s1` trains `collision-replay` and `uniform-replay` on five paired seeds with the
-lean network, and `paper-net` (the thesis's 2.76M-parameter network, collision replay) on one, keeping the
-best greedy check; every policy is scored on the 100 held-out pairs and on the thesis's own protocol
-(30 random starts per seed).
+lean network, and `paper-net` (the thesis's 2.76M-parameter network, collision replay) on two, every one
+from the same operator's demonstrations, keeping the best greedy check; every policy is scored on the 100
+held-out pairs and on the thesis's own protocol (30 random starts per seed).
 """),
 code(r"""
 try:
