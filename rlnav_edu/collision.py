@@ -34,6 +34,7 @@ clearance bounds, connected components) is cached in ``map._cache``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -391,8 +392,8 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
     if start_clearance < radius:
         return pose.copy(), True, 0.0
     n = max(1, math.ceil(length / step))
-    times = np.linspace(0.0, dt, n + 1).tolist()
-    poses = np.asarray(motion(pose, v, omega, np.asarray(times[1:])), dtype=float).reshape(-1, 3)
+    times, sample_times = _sample_times(float(dt), n)
+    poses = np.asarray(motion(pose, v, omega, sample_times), dtype=float).reshape(-1, 3)
     clearances = [start_clearance] + [checker.clearance(px, py) for px, py, _ in poses.tolist()]
     speed = length / dt if dt > 0 else 0.0
 
@@ -402,8 +403,12 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
 
     bracket = None
     for k in range(n):
+        d_a, d_b = clearances[k], clearances[k + 1]
+        path = (times[k + 1] - times[k]) * speed
+        if d_b >= radius and (d_a + d_b - path >= 2.0 * radius or path <= tolerance):
+            continue  # certified free: what _first_contact would decide first, without the call
         bracket = _first_contact(clearance_at, radius, speed, tolerance,
-                                 times[k], clearances[k], times[k + 1], clearances[k + 1])
+                                 times[k], d_a, times[k + 1], d_b)
         if bracket is not None:
             break
     if bracket is None:
@@ -419,6 +424,16 @@ def sweep_arc(grid_map: OccupancyMap, pose, v: float, omega: float, dt: float, r
         else:
             free_time, free_clearance, hit_time = inner
     return np.asarray(motion(pose, v, omega, free_time), dtype=float).reshape(3).copy(), True, free_time
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_times(dt: float, n: int) -> tuple[tuple[float, ...], np.ndarray]:
+    """The sample times ``linspace(0, dt, n + 1)`` [s] of :func:`sweep_arc`, as floats and, without
+    the first, as a read-only array (memoised: a world sweeps the same few commands every step)."""
+    times = tuple(np.linspace(0.0, dt, n + 1).tolist())
+    sample_times = np.array(times[1:])
+    sample_times.setflags(write=False)
+    return times, sample_times
 
 
 def _first_contact(clearance_at, radius: float, speed: float, tolerance: float,

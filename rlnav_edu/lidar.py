@@ -184,7 +184,7 @@ class Lidar:
                              "as rng= (no hidden randomness); pass e.g. env.np_random")
         ranges, inside = _cast(map, pose, self.angles, self.max_range)
         if self.noise_std > 0:
-            ranges = ranges + rng.normal(0.0, self.noise_std, size=self.n_beams)
+            np.add(ranges, rng.normal(0.0, self.noise_std, size=self.n_beams), out=ranges)
             np.minimum(ranges, self.max_range, out=ranges)
         if inside:
             ranges[:] = self.min_range
@@ -533,7 +533,7 @@ def _first_crossing(near: _NearSegments, u, w, phi, dx, dy):
     n_v = int(np.count_nonzero(facing[:near.n_vertical]))
     directions = np.array((dx, dy, dy, dx, dx))          # rows 0-2 for vertical, 2-4 for horizontal
     if dx.shape[0] * numer.shape[1] <= _ALL_PAIRS_UP_TO:
-        return _crossing_block(numer, n_v, directions[:, :, None])
+        return _crossing_block(numer, n_v, directions[:, None, :])
     best = np.full(dx.shape[0], math.inf)
     for start in range(0, numer.shape[1], _SEGMENTS_PER_BLOCK):    # bounded memory on huge maps
         block = numer[:, start:start + _SEGMENTS_PER_BLOCK]
@@ -581,17 +581,21 @@ def _pairs_by_angle(numer, n_v, phi):
 
 
 def _crossing_block(numer, n_v, directions):
-    """:func:`_first_crossing` for one block of facing segments (the first ``n_v`` vertical)."""
-    quotients = np.empty((3, directions.shape[1], numer.shape[1]))   # t, t_lo, t_hi per beam and segment
-    np.divide(numer[:, None, :n_v], directions[:3], out=quotients[:, :, :n_v])
-    np.divide(numer[:, None, n_v:], directions[2:], out=quotients[:, :, n_v:])
-    t, t_lo, t_hi = quotients
-    np.subtract(t_lo, t, out=t_lo)                                   # in place: these arrays are big
-    np.subtract(t_hi, t, out=t_hi)
-    np.multiply(t_lo, t_hi, out=t_lo)
-    on_segment = t_lo <= 0.0
+    """:func:`_first_crossing` for one block of facing segments (the first ``n_v`` vertical).
+
+    ``directions`` has shape (5, 1, n_beams). The quotients are laid out segment by
+    beam, beams innermost (contiguous), so each division and the minimum over the
+    segments run along whole rows.
+    """
+    quotients = np.empty((3, numer.shape[1], directions.shape[2]))   # t, t_lo, t_hi per segment and beam
+    np.divide(numer[:, :n_v, None], directions[:3], out=quotients[:, :n_v])
+    np.divide(numer[:, n_v:, None], directions[2:], out=quotients[:, n_v:])
+    t, ends = quotients[0], quotients[1:]
+    np.subtract(ends, t, out=ends)                                   # t_lo − t, t_hi − t, in place
+    product = np.multiply(ends[0], ends[1], out=ends[0])
+    on_segment = product <= 0.0
     on_segment &= t > 0.0
-    return np.minimum.reduce(t, axis=1, where=on_segment, initial=math.inf)
+    return np.minimum.reduce(t, axis=0, where=on_segment, initial=math.inf)
 
 
 def _touching(segments, p_n, p_t) -> bool:

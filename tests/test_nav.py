@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 import rlnav_edu  # noqa: F401  (registers the environments)
 from rlnav_edu.collision import disk_collides, reachable
-from rlnav_edu.kinematics import diff_drive_euler, diff_drive_exact
+from rlnav_edu.kinematics import A4WD1, diff_drive_euler, diff_drive_exact, skid_steer
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.worlds.nav import ACTION_SETS, SKID_STEER_CHI, NavReward, NavWorld
@@ -248,6 +248,23 @@ def test_motion_models():
     env.reset(seed=0)
     pose = env.step(0)[4]["pose"]
     np.testing.assert_allclose(pose, [1.5, 2.0, 0.2 + 0.25 / SKID_STEER_CHI], atol=1e-12)
+
+
+def test_skid_steer_motion_is_skid_steer_bit_for_bit():
+    # NavWorld.motion derives the skid-steer twist once and calls the arc itself; every pose
+    # (one, many, scalar or array times) must be kinematics.skid_steer's to the last bit.
+    env = NavWorld(open_map(), robot="skid_steer", actions="s1", start=(1.5, 1.5, 0.0), goal=(0.5, 0.5))
+    rng = np.random.default_rng(3)
+    poses = np.column_stack([rng.uniform(0.2, 2.8, 20), rng.uniform(0.2, 2.8, 20), rng.uniform(-4, 4, 20)])
+    for a, (v, omega) in enumerate(env.commands):
+        v_left, v_right = env._wheels[a]
+        times = (0.5, np.float64(0.3), 1, np.linspace(0.0, 0.5, 7)[1:], np.array([0.25]), np.array(0.4))
+        cases = [(pose, tau) for pose in poses[:3] for tau in times]
+        cases += [(poses, 0.5), (poses, rng.uniform(0.0, 0.5, 20))]
+        for pose, tau in cases:
+            got = env.motion(a)(pose, v, omega, tau)
+            expected = skid_steer(pose, v_left, v_right, tau, A4WD1.track_width, chi=SKID_STEER_CHI)
+            assert got.shape == expected.shape and got.tobytes() == expected.tobytes(), (a, tau)
 
 
 @pytest.mark.parametrize("robot", ["diff_drive", "skid_steer", "diff_drive_euler"])
