@@ -27,10 +27,12 @@ import numpy as np
 __all__ = [
     "A4WD1",
     "WheeledRobot",
+    "body_arc",
     "diff_drive_euler",
     "diff_drive_exact",
     "sinc",
     "skid_steer",
+    "skid_steer_twist",
     "twist_to_wheels",
     "wheels_to_twist",
     "wrap_angle",
@@ -179,8 +181,8 @@ def _split_pose(pose):
     return pose[..., 0], pose[..., 1], pose[..., 2]
 
 
-def _arc(pose, v_x, v_y, omega, dt):
-    """Exact motion under a constant body velocity ``(v_x, v_y)`` and yaw rate ``omega``.
+def body_arc(pose, v_x, v_y, omega, dt):
+    """Exact motion under a constant body velocity ``(v_x, v_y)`` [m/s] and yaw rate ``omega`` [rad/s].
 
     The body velocity is constant in the body frame, so the world velocity turns
     at rate ω and integrates to
@@ -191,7 +193,10 @@ def _arc(pose, v_x, v_y, omega, dt):
               R\\!\\left(\\theta + \\tfrac{\\omega\\Delta t}{2}\\right)
               \\begin{bmatrix} v_x \\\\ v_y \\end{bmatrix}
 
-    (R is the 2-D rotation matrix): a chord of the arc, at the mean heading.
+    (R is the 2-D rotation matrix): a chord of the arc, at the mean heading. The common
+    core of :func:`diff_drive_exact` (``v_y = 0``) and :func:`skid_steer`, without their
+    argument checks: ``pose`` (3,) or (..., 3), the rest scalars or arrays broadcasting with
+    it, ``dt`` [s]. Returns the new poses, θ wrapped to (−π, π].
     """
     if _all_scalars(v_x, v_y, omega, dt) and np.shape(pose) == (3,):
         return _arc_scalar(pose, float(v_x), float(v_y), float(omega), float(dt))
@@ -212,7 +217,7 @@ def _arc(pose, v_x, v_y, omega, dt):
 
 
 def _arc_scalar(pose, v_x, v_y, omega, dt):
-    """:func:`_arc` for one pose and scalar commands, with the ``math`` module (≈ 10x faster
+    """:func:`body_arc` for one pose and scalar commands, with the ``math`` module (≈ 10x faster
     than numpy on one pose; the same formulas, operation for operation)."""
     x, y, theta = (float(value) for value in pose)
     phi = omega * dt
@@ -281,7 +286,7 @@ def diff_drive_exact(pose, v, omega, dt):
     numpy.ndarray, shape (broadcast shape, 3)
         The new poses, θ wrapped to (−π, π].
     """
-    return _arc(pose, v, 0.0, omega, dt)
+    return body_arc(pose, v, 0.0, omega, dt)
 
 
 def diff_drive_euler(pose, v, omega, dt):
@@ -391,9 +396,7 @@ def skid_steer(pose, v_left, v_right, dt, track_width, chi=1.0, x_icr=0.0):
             raise ValueError(f"skid_steer: chi (ICR expansion factor) must be >= 1, got {chi}")
         if not (math.isfinite(track_width) and track_width > 0):
             raise ValueError(f"track_width must be a positive length in m, got {track_width!r}")
-        v_left, v_right = float(v_left), float(v_right)
-        omega = (v_right - v_left) / (float(chi) * float(track_width))
-        return _arc(pose, 0.5 * (v_left + v_right), -float(x_icr) * omega, omega, float(dt))
+        return body_arc(pose, *skid_steer_twist(v_left, v_right, track_width, chi, x_icr), float(dt))
     chi_array = np.asarray(chi, dtype=float)
     if not np.all(chi_array >= 1.0):
         raise ValueError(f"skid_steer: chi (ICR expansion factor) must be >= 1, got {chi}")
@@ -403,7 +406,24 @@ def skid_steer(pose, v_left, v_right, dt, track_width, chi=1.0, x_icr=0.0):
     v = 0.5 * (v_left + v_right)
     omega = (v_right - v_left) / (chi_array * track_width)
     v_y = -np.asarray(x_icr, dtype=float) * omega
-    return _arc(pose, v, v_y, omega, dt)
+    return body_arc(pose, v, v_y, omega, dt)
+
+
+def skid_steer_twist(v_left: float, v_right: float, track_width: float, chi: float = 1.0,
+                     x_icr: float = 0.0) -> tuple[float, float, float]:
+    r"""The body twist ``(v_x [m/s], v_y [m/s], ω [rad/s])`` of :func:`skid_steer` for scalar wheel speeds.
+
+    .. math:: v_x = \frac{v_l + v_r}{2}, \qquad \omega = \frac{v_r - v_l}{\chi L}, \qquad
+              v_y = -x_{ICR}\,\omega
+
+    (S1 eqs. 1-9, the ICR model). ``body_arc(pose, *skid_steer_twist(...), dt)`` is
+    ``skid_steer(pose, v_left, v_right, dt, ...)`` bit for bit: a world that drives the same
+    commands over and over works the twist out once and calls :func:`body_arc`. Arguments are
+    not checked (:func:`skid_steer` checks them).
+    """
+    v_left, v_right = float(v_left), float(v_right)
+    omega = (v_right - v_left) / (float(chi) * float(track_width))
+    return 0.5 * (v_left + v_right), -float(x_icr) * omega, omega
 
 
 # ------------------------------------------------------------------- robots

@@ -312,3 +312,18 @@ def test_float_wrap_equals_the_array_wrap_bit_for_bit(theta):
     wrapped = wrap_angle_float(float(theta))
     assert wrapped == float(wrap_angle(theta))
     assert -math.pi < wrapped <= math.pi
+
+
+def test_skid_steer_is_the_body_arc_of_its_twist_bit_for_bit():
+    from rlnav_edu.kinematics import body_arc, skid_steer_twist
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        pose = rng.uniform(-3, 3, 3)
+        v_left, v_right = rng.uniform(-0.5, 0.5, 2).tolist()
+        chi, x_icr, dt = 1.0 + rng.uniform(0, 1), rng.uniform(-0.1, 0.1), rng.uniform(0.01, 1)
+        twist = skid_steer_twist(v_left, v_right, 0.3556, chi, x_icr)
+        expected = skid_steer(pose, v_left, v_right, dt, 0.3556, chi=chi, x_icr=x_icr)
+        assert np.array_equal(body_arc(pose, *twist, dt), expected)
+    # the twist is S1's ICR model: v_x the mean wheel speed, ω = (v_r − v_l) / (χ L), v_y = −x_ICR ω
+    assert skid_steer_twist(0.1, 0.3, 0.4, 2.0, 0.05) == pytest.approx((0.2, -0.0125, 0.25))

@@ -20,9 +20,10 @@ from gymnasium import spaces
 from rlnav_edu import collision
 from rlnav_edu.kinematics import (
     A4WD1,
-    _arc,
+    body_arc,
     diff_drive_euler,
     diff_drive_exact,
+    skid_steer_twist,
     twist_to_wheels,
     wrap_angle_float,
 )
@@ -241,7 +242,8 @@ class NavWorld(gym.Env):
         if robot == "skid_steer":
             self._wheels = [tuple(float(s) for s in twist_to_wheels(v, w, A4WD1.track_width))
                             for v, w in self.commands]
-            self._body_twists = [_skid_steer_twist(v_left, v_right) for v_left, v_right in self._wheels]
+            self._body_twists = [skid_steer_twist(v_left, v_right, A4WD1.track_width, SKID_STEER_CHI)
+                                 for v_left, v_right in self._wheels]
         # Longest centre path of one command [m] (the skid-steer centre slides at
         # most at v; with x_icr = 0 it has no lateral speed).
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
@@ -418,7 +420,7 @@ class NavWorld(gym.Env):
         def motion(pose, v, omega, tau):
             # = skid_steer(pose, v_left, v_right, tau, A4WD1.track_width, chi=SKID_STEER_CHI), bit for
             # bit: the same arc of the same twist, without re-checking and re-deriving it every call.
-            return _arc(pose, v_x, v_y, omega_body, tau)
+            return body_arc(pose, v_x, v_y, omega_body, tau)
 
         return motion
 
@@ -454,20 +456,6 @@ class NavWorld(gym.Env):
 
 
 # ================================================================ helpers
-def _skid_steer_twist(v_left: float, v_right: float) -> tuple[float, float, float]:
-    """Body twist ``(v_x [m/s], v_y [m/s], ω [rad/s])`` of the ``"skid_steer"`` robot's wheel speeds.
-
-    :func:`~rlnav_edu.kinematics.skid_steer`'s ICR model (S1 eqs. 1-9) with χ =
-    :data:`SKID_STEER_CHI`, ``x_icr = 0`` and the A4WD1's track, operation for operation
-    as it computes it, so its arc is skid_steer's pose bit for bit (``tests/test_nav.py`` checks):
-
-    .. math:: v_x = \\frac{v_l + v_r}{2}, \\qquad \\omega = \\frac{v_r - v_l}{\\chi L},
-              \\qquad v_y = -x_{ICR}\\,\\omega
-    """
-    omega = (v_right - v_left) / (float(SKID_STEER_CHI) * float(A4WD1.track_width))
-    return 0.5 * (v_left + v_right), -0.0 * omega, omega
-
-
 def _commands(actions) -> tuple[tuple[float, float], ...]:
     if actions is None:
         actions = "tb3"
