@@ -17,9 +17,10 @@ reward, delay model or hyper-parameters. Here:
   (``gru-ddqn``, S0 section 4.2); the 8-observation windows come from
   ``gymnasium.wrappers.FrameStackObservation`` (zero-padded at a trip's start) and live
   in a :class:`~rlnav_edu.replay.FrameStackReplay` (each observation stored once);
-* S0 trained "from the teleoperator-based generated data": every replay starts with
-  the scripted operator's demonstration trips (:func:`demonstrations`), kept as
-  ordinary transitions;
+* S0 trained "from the teleoperator-based generated data": every learner starts with
+  the scripted operator's demonstration trips (:func:`demonstrations`), kept apart from
+  its replay and learnt with DQfD's large-margin loss (Hester et al. 2018), first alone
+  (``pretrain_updates``), then in ``demo_batch`` of every minibatch;
 * the A* baseline is :class:`rlnav_edu.control.AStarFollower`: A* on the grid inflated
   by the footprint, smoothed to line-of-sight segments, followed by pure pursuit with
   the same eight commands;
@@ -214,8 +215,8 @@ class S0Config:
     check_trips: int = 20
     eval_trips: int = 50
     trials: int = 3
-    demo_trips: int = 20
-    pretrain_updates: int = 1_000
+    demo_trips: int = 100
+    pretrain_updates: int = 2_000
     outage_trips: int = 50
     seeds: int = 5
     check_seed: int = 5_003
@@ -250,6 +251,7 @@ QUICK = S0Config(
     eval_trips=3,
     trials=1,
     demo_trips=1,
+    pretrain_updates=1_000,
     outage_trips=2,
     seeds=2,
     world={"max_steps": 40},
@@ -452,8 +454,9 @@ def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
 
     The operator (:class:`~rlnav_edu.control.AStarFollower`) drives ``env`` (with its delay and
     observation window, so the transitions are the learner's own); every transition is stored
-    as the learner would store it (S0's "teleoperator-based generated data"; kept, not weighted:
-    no margin loss). Returns the number of transitions added.
+    as the learner would store it, in the agent's demonstration store (S0's "teleoperator-based
+    generated data"; :meth:`DQN.add_demonstration`, where DQfD's large-margin loss applies).
+    Returns the number of transitions added.
     """
     operator = OperatorPolicy(demonstrator_for(env))
     added = 0
