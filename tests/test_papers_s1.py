@@ -53,6 +53,13 @@ def test_collision_minibatches_hold_exactly_32_collisions_once_32_are_stored():
         np.testing.assert_array_equal(batch["rewards"][batch["collision"]], -10.0)
         assert batch["terminated"][batch["collision"]].all()
         assert not np.any(batch["rewards"][~batch["collision"]] == -10.0)
+    # with the operator's demonstrations a minibatch of 64 is 32 collisions, 16 regular, 16 demonstrated
+    s1.demonstrations(agent, Greenhouse(), 1, seed=50_000)
+    for _ in range(10):
+        batch = agent._sample(64)
+        assert batch["demo"].sum() == 16 and not batch["demo"][:48].any()
+        assert np.count_nonzero(batch["rewards"][:48] == -10.0) == 32
+        assert not np.any(batch["rewards"][48:] == -10.0)
 
 
 def test_demonstrations_are_the_operators_training_trips_kept_apart():
