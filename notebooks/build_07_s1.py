@@ -149,8 +149,8 @@ all 100 held-out goals. Its transitions are kept apart from the replay and learn
 above every other action's by $m = 0.8$,
 $J_E = \max_a [Q(s, a) + m\,[a \ne a_E]] - Q(s, a_E)$, first alone (pre-training), then in 16 of
 every 64 samples. Below: a few trips and a short pre-training on them alone, with no step of the
-learner's own. The committed run uses 100 trips and 2,000 updates; that policy alone reached 0.84 (seed 0) of the
-held-out goals, and training on its own steps took it to 0.97 (`docs/papers.md`).
+learner's own. The committed run uses 100 trips and 2,000 updates; that policy alone reached 0.84
+(seed 0) of the held-out goals, and training on its own steps took it to 0.97 (`docs/papers.md`).
 """),
 code(r"""
 operator = s1.operator_for(house)
