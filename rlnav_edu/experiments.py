@@ -41,6 +41,7 @@ __all__ = [
     "EVAL_MAX_STEPS",
     "ComparisonInterrupted",
     "compare",
+    "demonstrate",
     "evaluate",
     "greedy_rollout",
     "learning_episode",
@@ -73,6 +74,30 @@ def learning_episode(agent, env) -> tuple[float, dict]:
             agent.end(reward, obs, terminated)
             return episode_return, info
         action = agent.step(reward, obs)
+
+
+def demonstrate(agent, env, operator, trips: int, seed: int) -> int:
+    """Store ``trips`` episodes of a scripted ``operator`` in ``agent``'s demonstration memory.
+
+    Episode ``k`` starts from ``env.reset(seed=seed + k)``; the operator follows the protocol of
+    :class:`~rlnav_edu.control.AStarFollower`: ``operator.reset(info)`` at the start,
+    ``operator(info) -> action`` at every step. Every transition goes to
+    ``agent.add_demonstration`` as the learner would store it (DQfD, Hester et al. 2018: kept
+    apart from the replay, learnt with the large-margin loss). Returns the transitions added.
+    """
+    added = 0
+    for k in range(trips):
+        obs, info = env.reset(seed=seed + k)
+        operator.reset(info)
+        while True:
+            action = operator(info)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            agent.add_demonstration(obs, action, reward, next_obs, terminated, truncated)
+            added += 1
+            obs = next_obs
+            if terminated or truncated:
+                break
+    return added
 
 
 def _progress(total: int | None, description: str, enabled: bool | None):

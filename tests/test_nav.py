@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 import rlnav_edu  # noqa: F401  (registers the environments)
 from rlnav_edu.collision import disk_collides, reachable
-from rlnav_edu.kinematics import A4WD1, diff_drive_euler, diff_drive_exact, skid_steer
+from rlnav_edu.kinematics import A4WD1, diff_drive_euler, diff_drive_exact, skid_steer, twist_to_wheels
 from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.worlds.nav import ACTION_SETS, SKID_STEER_CHI, NavReward, NavWorld
@@ -257,7 +257,7 @@ def test_skid_steer_motion_is_skid_steer_bit_for_bit():
     rng = np.random.default_rng(3)
     poses = np.column_stack([rng.uniform(0.2, 2.8, 20), rng.uniform(0.2, 2.8, 20), rng.uniform(-4, 4, 20)])
     for a, (v, omega) in enumerate(env.commands):
-        v_left, v_right = env._wheels[a]
+        v_left, v_right = (float(s) for s in twist_to_wheels(v, omega, A4WD1.track_width))
         times = (0.5, np.float64(0.3), 1, np.linspace(0.0, 0.5, 7)[1:], np.array([0.25]), np.array(0.4))
         cases = [(pose, tau) for pose in poses[:3] for tau in times]
         cases += [(poses, 0.5), (poses, rng.uniform(0.0, 0.5, 20))]

@@ -64,7 +64,7 @@ from gymnasium.wrappers import FrameStackObservation
 
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.control import AStarFollower, PredictedPose, SafetyShield
-from rlnav_edu.experiments import learning_episode
+from rlnav_edu.experiments import demonstrate, learning_episode
 from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.papers import report
 from rlnav_edu.papers.report import Report, progress_bar, resolve_seeds, run_jobs, summary_row
@@ -450,7 +450,7 @@ def evaluate_trips(env, act, config: S0Config = FULL, *, seed: int = 20_000, rec
 
 
 def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
-    """Put ``trips`` of the scripted operator's trips (random training starts) into ``agent``'s replay.
+    """Put ``trips`` of the scripted operator's trips (training starts) in ``agent``'s demonstration store.
 
     The operator (:class:`~rlnav_edu.control.AStarFollower`) drives ``env`` (with its delay and
     observation window, so the transitions are the learner's own); every transition is stored
@@ -458,20 +458,7 @@ def demonstrations(agent: DQN, env, trips: int, seed: int) -> int:
     generated data"; :meth:`DQN.add_demonstration`, where DQfD's large-margin loss applies).
     Returns the number of transitions added.
     """
-    operator = OperatorPolicy(demonstrator_for(env))
-    added = 0
-    for k in range(trips):
-        obs, info = env.reset(seed=seed + k)
-        operator.reset(info)
-        while True:
-            action = operator(obs, info)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            agent.add_demonstration(obs, action, reward, next_obs, terminated, truncated)
-            added += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
-    return added
+    return demonstrate(agent, env, demonstrator_for(env), trips, seed)
 
 
 # ==================================================================== one run

@@ -52,7 +52,7 @@ import pandas as pd
 
 from rlnav_edu.agents.dqn import DQN
 from rlnav_edu.control import LocalGoalFollower
-from rlnav_edu.experiments import learning_episode
+from rlnav_edu.experiments import demonstrate, learning_episode
 from rlnav_edu.nn.blas import BlasThreadLimit
 from rlnav_edu.nn.network import TwoStreamNet
 from rlnav_edu.papers import report
@@ -351,20 +351,7 @@ def demonstrations(agent: DQN, env: Greenhouse, trips: int, seed: int) -> int:
     (:meth:`DQN.add_demonstration`: DQfD, Hester et al. 2018, with its large-margin loss).
     Returns the number of transitions added.
     """
-    operator = operator_for(env)
-    added = 0
-    for k in range(trips):
-        obs, info = env.reset(seed=seed + k)
-        operator.reset(info)
-        while True:
-            action = operator(info)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            agent.add_demonstration(obs, action, reward, next_obs, terminated, truncated)
-            added += 1
-            obs = next_obs
-            if terminated or truncated:
-                break
-    return added
+    return demonstrate(agent, env, operator_for(env), trips, seed)
 
 
 def run_one(setting: str, seed: int, config: S1Config = FULL) -> dict[str, Any]:

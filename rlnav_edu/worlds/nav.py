@@ -240,10 +240,9 @@ class NavWorld(gym.Env):
         self._range_scale = 2.0 / (self.lidar.max_range - self.lidar.min_range)
         self._range_offset = -1.0 - self.lidar.min_range * self._range_scale
         if robot == "skid_steer":
-            self._wheels = [tuple(float(s) for s in twist_to_wheels(v, w, A4WD1.track_width))
-                            for v, w in self.commands]
+            wheels = [twist_to_wheels(v, w, A4WD1.track_width) for v, w in self.commands]
             self._body_twists = [skid_steer_twist(v_left, v_right, A4WD1.track_width, SKID_STEER_CHI)
-                                 for v_left, v_right in self._wheels]
+                                 for v_left, v_right in wheels]
         # Longest centre path of one command [m] (the skid-steer centre slides at
         # most at v; with x_icr = 0 it has no lateral speed).
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
