@@ -198,8 +198,20 @@ def body_arc(pose, v_x, v_y, omega, dt):
     argument checks: ``pose`` (3,) or (..., 3), the rest scalars or arrays broadcasting with
     it, ``dt`` [s]. Returns the new poses, θ wrapped to (−π, π].
     """
-    if _all_scalars(v_x, v_y, omega, dt) and np.shape(pose) == (3,):
-        return _arc_scalar(pose, float(v_x), float(v_y), float(omega), float(dt))
+    if np.shape(pose) == (3,) and _all_scalars(v_x, v_y, omega):
+        if _all_scalars(dt):
+            return _arc_scalar(pose, float(v_x), float(v_y), float(omega), float(dt))
+        if isinstance(dt, np.ndarray) and dt.ndim == 1 and dt.shape[0] <= _ROWS_UP_TO:
+            # A few times along one command (the swept test's samples): a loop of the scalar
+            # formulas beats numpy's per-call cost, with the same result bit for bit.
+            x, y, theta = (float(value) for value in pose)
+            v_x, v_y, omega = float(v_x), float(v_y), float(omega)
+            try:
+                rows = [_arc_tuple(x, y, theta, v_x, v_y, omega, tau) for tau in dt.tolist()]
+            except ValueError:  # math.sin of an infinite angle: numpy's nan below
+                rows = None
+            if rows is not None:
+                return np.array(rows, dtype=float).reshape(-1, 3)
     x, y, theta = _split_pose(pose)
     v_x = np.asarray(v_x, dtype=float)
     v_y = np.asarray(v_y, dtype=float)
@@ -216,10 +228,18 @@ def body_arc(pose, v_x, v_y, omega, dt):
     return np.stack([x_new, y_new, theta_new], axis=-1)
 
 
+_ROWS_UP_TO = 32  # body_arc loops over at most this many times of one pose (numpy beyond)
+
+
 def _arc_scalar(pose, v_x, v_y, omega, dt):
     """:func:`body_arc` for one pose and scalar commands, with the ``math`` module (≈ 10x faster
     than numpy on one pose; the same formulas, operation for operation)."""
     x, y, theta = (float(value) for value in pose)
+    return np.array(_arc_tuple(x, y, theta, v_x, v_y, omega, dt))
+
+
+def _arc_tuple(x, y, theta, v_x, v_y, omega, dt):
+    """The new pose ``(x, y, θ)`` of :func:`_arc_scalar` from Python floats, as a tuple."""
     phi = omega * dt
     half = 0.5 * phi
     if abs(half) < _SERIES_BELOW:
@@ -229,9 +249,8 @@ def _arc_scalar(pose, v_x, v_y, omega, dt):
         scale = dt * (math.sin(half) / half)
     alpha = theta + half
     cos_a, sin_a = math.cos(alpha), math.sin(alpha)
-    theta_new = wrap_angle_float(theta + phi)
-    return np.array([x + scale * (v_x * cos_a - v_y * sin_a),
-                     y + scale * (v_x * sin_a + v_y * cos_a), theta_new])
+    return (x + scale * (v_x * cos_a - v_y * sin_a), y + scale * (v_x * sin_a + v_y * cos_a),
+            wrap_angle_float(theta + phi))
 
 
 def _all_scalars(*values):

@@ -327,3 +327,23 @@ def test_skid_steer_is_the_body_arc_of_its_twist_bit_for_bit():
         assert np.array_equal(body_arc(pose, *twist, dt), expected)
     # the twist is S1's ICR model: v_x the mean wheel speed, ω = (v_r − v_l) / (χ L), v_y = −x_ICR ω
     assert skid_steer_twist(0.1, 0.3, 0.4, 2.0, 0.05) == pytest.approx((0.2, -0.0125, 0.25))
+
+
+def test_body_arc_at_a_few_times_equals_its_numpy_form_bit_for_bit():
+    """One pose at up to 32 times (the swept test's samples) loops over the scalar formulas;
+    more times, or a batch of poses, take the numpy form. Both give the same bits."""
+    from rlnav_edu.kinematics import body_arc
+
+    rng = np.random.default_rng(11)
+    for k in (0, 1, 6, 32):
+        pose = rng.uniform(-3, 3, 3)
+        v_x, v_y, omega = (rng.uniform(-1, 1, 3) * [1.0, 0.1, rng.choice([0.0, 1e-5, 2.0])]).tolist()
+        times = np.sort(rng.uniform(0, 1, k))
+        looped = body_arc(pose, v_x, v_y, omega, times)
+        batched = body_arc(np.tile(pose, (k, 1)), v_x, v_y, omega, times)  # (k, 3) poses: numpy
+        assert looped.shape == batched.shape == (k, 3)
+        assert np.array_equal(looped, batched)
+    # math.sin of an infinite angle raises; the loop leaves such times to numpy (nan, as before)
+    with np.errstate(invalid="ignore"):
+        odd = body_arc(np.zeros(3), 1.0, 0.0, 1.0, np.array([np.inf, 1.0]))
+    assert np.isnan(odd[0]).all() and np.array_equal(odd[1], body_arc(np.zeros(3), 1.0, 0.0, 1.0, 1.0))
