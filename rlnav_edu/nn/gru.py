@@ -39,10 +39,18 @@ product over all ``T * N`` rows: :math:`\partial L/\partial W_{ih} = X^\top
 [\partial a]`, :math:`\partial L/\partial W_{hh} = H_{prev}^\top [\partial a_r,
 \partial a_z, \partial g_n]`, and the input gradient :math:`[\partial a] W_{ih}^\top`.
 
-Speed: the work is done time-major, ``(T, N, ...)``, so each step reads and
-writes contiguous blocks; the input projection of all T steps is one matrix
-product, each step one product with ``W_hh``, and the loops write into arrays
-allocated once per call.
+Speed: the work is done time-major, ``(T, N, ...)``, and every gate is kept in
+its own contiguous ``(N, H)`` blocks ("planar"), never as a column slice of an
+``(N, 3H)`` array: numpy's elementwise loops run several times faster on whole
+contiguous operands than on strided views or broadcast rows, and with blocks of
+only N * H numbers per step the time is mostly the per-call cost. So the input
+projection of all T steps is one call (a product per step and gate, the biases
+added by the product through a column of ones appended to x), each step one
+call of three products ``h W_hh`` into a contiguous (3, N, H) buffer, and the
+forward keeps r, z, n, g_n and h - n in planar arrays the backward reads as
+they are. The backward's products with ``W_hh^T``, ``W_hh`` and ``W_ih`` want
+the gates side by side, so its per-step gradients are written interleaved,
+``(T, N, 3H)``. All scratch arrays are allocated once and reused between calls.
 """
 
 from __future__ import annotations
@@ -144,50 +152,63 @@ class GRU(Layer):
     def _run(self, x, keep):
         """Forward recursion, time-major; returns the states ``(T + 1, N, H)`` (row 0 is h0 = 0)."""
         x = self._check_input(x)
-        n, t_len, _ = x.shape
+        n, t_len, n_in = x.shape
         h = self.hidden_size
         dtype = self.W_ih.dtype
         mode = "train" if keep else "predict"  # predict never overwrites what backward needs
-        x_tm = self._buffer(mode + "_x", (t_len, n, self.input_size), dtype)
-        np.copyto(x_tm, x.transpose(1, 0, 2))
-        x_tm = x_tm.reshape(t_len * n, self.input_size)
-        # The input projections of all T steps, two products (contiguous blocks for the loop):
-        # rz[t] holds -(x_t W_i{r,z} + b_i{r,z} + b_h{r,z}), then sigma(...) = [r_t | z_t] in place;
-        # cand[t] holds x_t W_in + b_in, then n_t in place.
-        # (negating the weights and subtracting the biases gives exactly the negated sum, one pass fewer)
-        rz = self._buffer(mode + "_rz", (t_len, n, 2 * h), dtype)
-        np.dot(x_tm, np.negative(self.W_ih[:, : 2 * h]), out=rz.reshape(t_len * n, 2 * h))
-        rz -= self.b_ih[: 2 * h] + self.b_hh[: 2 * h]
+        # x_tm = [x_t | 1], time-major (T, N, in + 1): the column of ones multiplies a bias row of
+        # the weights below, so the input projection adds the biases itself.
+        x_tm = self._buffer(mode + "_x", (t_len, n, n_in + 1), dtype)
+        np.copyto(x_tm[..., :n_in], x.transpose(1, 0, 2))
+        x_tm[..., n_in] = 1.0
+        x_tm = x_tm.reshape(t_len * n, n_in + 1)
+        # Every block the step loop touches is one contiguous array: numpy's elementwise loops are
+        # fastest (several times) on whole contiguous operands, and each step is only ~4096 numbers.
+        # rz[t] = (2, N, H) holds -(x_t W_i{r,z} + b_i{r,z} + b_h{r,z}), then [r_t, z_t] in place;
+        # cand[t] = (N, H) holds x_t W_in + b_in, then n_t in place.
+        # (Negating the weights and the biases gives exactly the negated sum, one pass fewer.)
+        w_in = self._buffer("w_in", (3, n_in + 1, h), dtype)  # [W_i{g}; bias row] per gate g
+        np.copyto(w_in[:, :n_in], self.W_ih.reshape(n_in, 3, h).transpose(1, 0, 2))
+        np.copyto(w_in[:, n_in], self.b_ih.reshape(3, h))
+        w_in[:2, n_in] += self.b_hh[: 2 * h].reshape(2, h)
+        np.negative(w_in[:2], out=w_in[:2])
+        rz = self._buffer(mode + "_rz", (t_len, 2, n, h), dtype)
+        np.matmul(x_tm.reshape(t_len, 1, n, n_in + 1), w_in[:2], out=rz)  # a product per step and gate
         cand = self._buffer(mode + "_n", (t_len, n, h), dtype)
-        np.dot(x_tm, self.W_ih[:, 2 * h :], out=cand.reshape(t_len * n, h))
-        cand += self.b_ih[2 * h :]
-        b_hn = self.b_hh[2 * h :]
+        np.dot(x_tm, w_in[2], out=cand.reshape(t_len * n, h))
+        b_hn = self._buffer("b_hn", (n, h), dtype)  # b_hn tiled to a whole (N, H) block
+        np.copyto(b_hn, self.b_hh[2 * h :])
+        w_hh = self.W_hh.reshape(h, 3, h).transpose(1, 0, 2)  # (3, H, H) view: W_hr, W_hz, W_hn
         states = np.empty((t_len + 1, n, h), dtype=dtype)
         states[0] = 0.0
-        # hidden[t] = [h W_hr | h W_hz | h W_hn + b_hn]; backward needs its n block.
-        hidden = self._buffer(mode + "_hidden", (t_len if keep else 1, n, 3 * h), dtype)
+        gh = self._buffer("gh", (3, n, h), dtype)  # one step's h_{t-1} [W_hr, W_hz, W_hn]
+        # g_n[t] = h_{t-1} W_hn + b_hn, kept for the backward pass.
+        g_n_all = self._buffer(mode + "_g_n", (t_len if keep else 1, n, h), dtype)
+        # diff[t] = h_{t-1} - n_t: the forward computes it anyway, the backward reuses it.
+        diff = self._buffer("diff", (t_len, n, h), dtype) if keep else None
         with np.errstate(over="ignore"):  # exp(-a) = inf for a << 0 gives sigma = 1 / inf = 0, exactly
             for t in range(t_len):
-                h_prev, h_new, gh = states[t], states[t + 1], hidden[t if keep else 0]
-                gates, n_t = rz[t], cand[t]
+                h_prev, h_new = states[t], states[t + 1]
+                gates, n_t, g_n = rz[t], cand[t], g_n_all[t if keep else 0]
                 if t:
-                    np.dot(h_prev, self.W_hh, out=gh)
-                else:  # h_0 = 0
-                    gh[...] = 0.0
-                np.subtract(gates, gh[:, : 2 * h], out=gates)  # -a_{r,z}
+                    np.matmul(h_prev, w_hh, out=gh)
+                    np.subtract(gates, gh[:2], out=gates)  # -a_{r,z}
+                    np.add(gh[2], b_hn, out=g_n)
+                else:  # h_0 = 0: nothing to subtract, g_n = b_hn
+                    np.copyto(g_n, b_hn)
                 np.exp(gates, out=gates)
                 gates += 1.0
-                np.reciprocal(gates, out=gates)  # sigma(a) = 1 / (1 + exp(-a))
-                g_n = gh[:, 2 * h :]
-                g_n += b_hn
-                np.multiply(gates[:, :h], g_n, out=h_new)  # h_new as scratch for r * g_n
+                np.divide(1.0, gates, out=gates)  # sigma(a) = 1 / (1 + exp(-a))
+                r_t, z_t = gates
+                np.multiply(r_t, g_n, out=h_new)  # h_new as scratch for r * g_n
                 n_t += h_new
                 np.tanh(n_t, out=n_t)
-                np.subtract(h_prev, n_t, out=h_new)
-                h_new *= gates[:, h:]
+                d = diff[t] if keep else h_new
+                np.subtract(h_prev, n_t, out=d)
+                np.multiply(d, z_t, out=h_new)
                 h_new += n_t  # n + z (h - n) = (1 - z) n + z h
         if keep:
-            self._cache = (x_tm, states, rz, cand, hidden)
+            self._cache = (x_tm, states, rz, cand, g_n_all, diff)
         return states
 
     def forward(self, x):
@@ -210,30 +231,23 @@ class GRU(Layer):
         """
         if self._cache is None:
             raise ValueError("GRU.backward called before forward (predict keeps nothing to differentiate)")
-        x_tm, states, rz, cand, hidden = self._cache
+        x_tm, states, rz, cand, g_n, diff = self._cache
         t_len, n, h = states.shape[0] - 1, states.shape[1], self.hidden_size
         grad_out = np.asarray(grad_out)
         if grad_out.shape != (n, t_len, h):
             raise ValueError(f"GRU.backward expects grad_out of shape {(n, t_len, h)}, got {grad_out.shape}")
         dtype = states.dtype
-        grad_tm = grad_out.transpose(1, 0, 2)  # (T, N, H) view
-        # r, z and g_n are strided views of the forward's blocks; elementwise work on strided
-        # views costs several times that on contiguous arrays, so copy them once.
-        r = self._buffer("r", (t_len, n, h), dtype)
-        z = self._buffer("z", (t_len, n, h), dtype)
-        g_n = self._buffer("g_n", (t_len, n, h), dtype)
-        np.copyto(r, rz[..., :h])
-        np.copyto(z, rz[..., h:])
-        np.copyto(g_n, hidden[..., 2 * h :])
-        h_prev = states[:-1]
+        # The forward left every gate's values in its own (N, H) blocks: r, z are (T, N, H) views
+        # of T contiguous blocks each; n, g_n and diff = h_prev - n are contiguous (T, N, H) arrays.
+        r, z = rz[:, 0], rz[:, 1]
         # The factors of delta_t in d[a_r, a_z, g_n]/d h_t, for all steps at once: computed gate
-        # by gate on contiguous arrays, then interleaved into coef (T, N, 3H), rows [r | z | n].
+        # by gate on contiguous arrays, then interleaved into coef (T, N, 3H), rows [r | z | n],
+        # the layout of the products with W_hh^T, W_hh and W_ih below.
         planar = self._buffer("planar", (3, t_len, n, h), dtype)
         c_r, c_z, c_n = planar
         one_minus = self._buffer("one_minus", (t_len, n, h), dtype)
         np.subtract(1.0, z, out=one_minus)
-        np.subtract(h_prev, cand, out=c_z)
-        c_z *= z
+        np.multiply(diff, z, out=c_z)
         c_z *= one_minus  # (h - n) z (1 - z)
         da_n = self._buffer("da_n", (t_len, n, h), dtype)
         np.multiply(cand, cand, out=da_n)
@@ -248,14 +262,15 @@ class GRU(Layer):
         np.copyto(coef.reshape(t_len, n, 3, h), planar.transpose(1, 2, 0, 3))
         # The recursion: delta_t = dL/dy_t + delta_{t+1} z_{t+1} + dgh_{t+1} W_hh^T.
         deltas = self._buffer("deltas", (t_len, n, h), dtype)
+        np.copyto(deltas, grad_out.transpose(1, 0, 2))  # dL/dy_t, time-major; the loop adds the rest
         grad_gh = self._buffer("grad_gh", (t_len, n, 3 * h), dtype)  # d[a_r, a_z, g_n], all steps
-        carry = self._buffer("carry", (n, h), dtype)
-        carry[...] = 0.0
+        carry = self._buffer("carry", (n, h), dtype)  # what flows back from step t + 1 into delta_t
         scratch = self._buffer("scratch", (n, h), dtype)
         W_hh_T = self.W_hh.T
         for t in range(t_len - 1, -1, -1):
             delta = deltas[t]
-            np.add(carry, grad_tm[t], out=delta)
+            if t < t_len - 1:
+                delta += carry
             g = grad_gh[t].reshape(n, 3, h)
             np.multiply(coef[t].reshape(n, 3, h), delta[:, None, :], out=g)
             if t:
@@ -268,12 +283,12 @@ class GRU(Layer):
         ones = self._buffer("ones", (rows,), dtype)
         ones[...] = 1.0
         # h_0 = 0: the first step adds nothing to grad W_hh.
-        np.dot(h_prev[1:].reshape(rows - n, h).T, grad_gh_2d[n:], out=self.grad_W_hh)
+        np.dot(states[1:-1].reshape(rows - n, h).T, grad_gh_2d[n:], out=self.grad_W_hh)
         np.dot(ones, grad_gh_2d, out=self.grad_b_hh)
         grad_gi = grad_gh  # d[a_r, a_z, a_n]: r, z blocks are shared; a_n = delta * da_n
         np.multiply(deltas, da_n, out=grad_gi[..., 2 * h :])
         grad_gi_2d = grad_gi.reshape(rows, 3 * h)
-        np.dot(x_tm.T, grad_gi_2d, out=self.grad_W_ih)
+        np.dot(x_tm[:, : self.input_size].T, grad_gi_2d, out=self.grad_W_ih)  # x_tm minus its ones
         np.dot(ones, grad_gi_2d, out=self.grad_b_ih)
         if not input_grad:
             return None
