@@ -234,3 +234,22 @@ def test_render_draws_the_local_goal():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3
     assert np.any(np.all(frame == (240, 140, 30), axis=-1))
+
+
+def test_the_clearance_penalty_applies_when_asked():
+    """NavReward's clearance term (off by default) is subtracted on every non-terminal step."""
+    plain = Greenhouse(eval_pairs=False)
+    penalised = Greenhouse(eval_pairs=False, reward={"clearance": 0.5, "clearance_distance": 0.6})
+    options = {"start": (3.0, 0.4, 0.0), "goal": (0.75, 3.0)}
+    plain.reset(seed=1, options=options)
+    penalised.reset(seed=1, options=options)
+    charged = 0
+    for action in (3, 3, 0, 0, 4):
+        _, expected, terminated, _, _ = plain.step(action)
+        _, reward, _, _, _ = penalised.step(action)
+        if terminated:
+            break
+        penalty = 0.5 * max(0.0, 1.0 - float(penalised.ranges.min()) / 0.6)
+        assert reward == pytest.approx(expected - penalty, abs=1e-12)
+        charged += penalty > 0
+    assert charged  # a row is within 0.6 m there

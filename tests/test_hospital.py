@@ -235,3 +235,19 @@ def test_following_the_local_goal_reaches_b(env):
                 break
         assert info["is_success"] and not info["collision"]
         assert info["path_length"] <= info["shortest_path"]
+
+
+def test_the_clearance_penalty_applies_when_asked():
+    """NavReward's clearance term (off by default) is subtracted on every non-terminal step."""
+    plain, penalised = HospitalLobby(), HospitalLobby(reward={"clearance": 0.5, "clearance_distance": 3.0})
+    plain.reset(options={"verification": 0})
+    penalised.reset(options={"verification": 0})
+    charged = 0
+    for action in (0, 0, 2, 0, 3):
+        _, expected, terminated, _, _ = plain.step(action)
+        _, reward, _, _, _ = penalised.step(action)
+        assert not terminated
+        penalty = 0.5 * max(0.0, 1.0 - float(penalised.ranges.min()) / 3.0)
+        assert reward == pytest.approx(expected - penalty, abs=1e-12)
+        charged += penalty > 0
+    assert charged

@@ -251,8 +251,9 @@ class Greenhouse(NavWorld):
     * ``start`` ``(x, y, θ)``, ``goal`` ``(x, y)``: fixed instead of drawn (a fixed goal
       keeps its distance field from one episode to the next).
     * NavWorld's ``dt``, ``radius``, ``lidar``, ``goal_tolerance``, ``max_steps``,
-      ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`; only ``goal``,
-      ``collision``, ``heading`` and ``step`` apply), ``render_mode``.
+      ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`: ``goal``, ``collision``,
+      ``heading`` (of the local goal's bearing), ``step`` and the clearance penalty, off by
+      default), ``render_mode``.
 
     ## References
     * Seed S1 (MSc thesis): the A4WD1, the LiDAR, the goal vector and reward of
@@ -490,6 +491,7 @@ class Greenhouse(NavWorld):
                 reward = (
                     -self.reward_config.heading * abs(self._bearing) / math.pi
                     - self.reward_config.step
+                    - self._clearance_penalty()
                     + self.progress * (previous - self.path_distance)
                 )
         info.update(self._extra_info())

@@ -326,8 +326,9 @@ class HospitalLobby(NavWorld):
       [1/m] (``k``, 0 turns it off).
     * ``held_out``: reserve the held-out trips' cells (default True).
     * NavWorld's ``dt``, ``radius``, ``lidar``, ``goal_tolerance``, ``max_steps``,
-      ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`; ``goal``, ``collision``,
-      ``heading`` and ``step`` apply), ``render_mode``.
+      ``reward`` (a :class:`~rlnav_edu.worlds.nav.NavReward`: ``goal``, ``collision``,
+      ``heading`` (of the local goal's bearing), ``step`` and the clearance penalty, off by
+      default), ``render_mode``.
 
     ## References
     * Seed S0: the lobby (A, B, 8 obstacles of 4 x 4 ft, a ~10.5 m route), eq. 8's
@@ -504,7 +505,7 @@ class HospitalLobby(NavWorld):
                 reward = config.goal
             else:
                 reward = (-config.heading * abs(self._bearing) / math.pi - config.step
-                          + self.progress * (previous - self.path_distance))
+                          - self._clearance_penalty() + self.progress * (previous - self.path_distance))
         info.update(self._extra_info())
         return obs, float(reward), terminated, truncated, info
 

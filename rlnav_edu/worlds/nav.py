@@ -394,16 +394,21 @@ class NavWorld(gym.Env):
         elif success:
             reward = config.goal
         else:
-            reward = -config.heading * abs(error) / math.pi - config.step
-            if config.clearance:
-                nearest = float(self.ranges.min())
-                reward -= config.clearance * max(0.0, 1.0 - nearest / config.clearance_distance)
+            reward = -config.heading * abs(error) / math.pi - config.step - self._clearance_penalty()
         terminated = collided or success
         truncated = (not terminated) and self.steps >= self.max_steps
         return (self._observation(distance, error), float(reward), terminated, truncated,
                 self._info(distance, success, collided))
 
     # ------------------------------------------------------------ pieces
+    def _clearance_penalty(self) -> float:
+        """``c_clear max(0, 1 - min_i l_i / d_clear)`` of the current scan (0 when ``clearance`` is 0)."""
+        config = self.reward_config
+        if not config.clearance:
+            return 0.0
+        nearest = float(self.ranges.min())
+        return config.clearance * max(0.0, 1.0 - nearest / config.clearance_distance)
+
     def motion(self, action: int):
         """The motion model of command ``action``: ``f(pose, v, ω, τ) -> pose`` (exact arcs; τ in s).
 
