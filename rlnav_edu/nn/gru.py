@@ -64,15 +64,6 @@ __all__ = ["GRU", "GRU_INITS", "LastStep"]
 GRU_INITS = ("torch", "glorot")
 
 
-def _sigmoid_(a):
-    r"""In place :math:`\sigma(a) = \tfrac12 (1 + \tanh(a/2))` (no overflow for large :math:`|a|`)."""
-    a *= 0.5
-    np.tanh(a, out=a)
-    a *= 0.5
-    a += 0.5
-    return a
-
-
 class GRU(Layer):
     r"""One GRU layer over whole sequences: ``(N, T, input_size)`` -> ``(N, T, hidden_size)``.
 
@@ -240,26 +231,26 @@ class GRU(Layer):
         # The forward left every gate's values in its own (N, H) blocks: r, z are (T, N, H) views
         # of T contiguous blocks each; n, g_n and diff = h_prev - n are contiguous (T, N, H) arrays.
         r, z = rz[:, 0], rz[:, 1]
-        # The factors of delta_t in d[a_r, a_z, g_n]/d h_t, for all steps at once: computed gate
-        # by gate on contiguous arrays, then interleaved into coef (T, N, 3H), rows [r | z | n],
-        # the layout of the products with W_hh^T, W_hh and W_ih below.
-        planar = self._buffer("planar", (3, t_len, n, h), dtype)
-        c_r, c_z, c_n = planar
+        # The factors of delta_t in d[a_r, a_z, g_n]/d h_t, for all steps at once, computed gate by
+        # gate on contiguous arrays; each gate's last operation writes straight into its column
+        # block of coef (T, N, 3H), rows [r | z | n], the layout of the products with W_hh^T, W_hh
+        # and W_ih below (one strided write per gate instead of a separate interleaving copy).
+        coef = self._buffer("coef", (t_len, n, 3 * h), dtype)
+        c_r, c_z, c_n = (coef.reshape(t_len, n, 3, h)[:, :, k] for k in range(3))
         one_minus = self._buffer("one_minus", (t_len, n, h), dtype)
+        work = self._buffer("work", (t_len, n, h), dtype)
         np.subtract(1.0, z, out=one_minus)
-        np.multiply(diff, z, out=c_z)
-        c_z *= one_minus  # (h - n) z (1 - z)
+        np.multiply(diff, z, out=work)
+        np.multiply(work, one_minus, out=c_z)  # (h - n) z (1 - z)
         da_n = self._buffer("da_n", (t_len, n, h), dtype)
         np.multiply(cand, cand, out=da_n)
         np.subtract(1.0, da_n, out=da_n)
         da_n *= one_minus  # (1 - z)(1 - n^2): d a_n / d h_t
-        np.multiply(da_n, g_n, out=c_r)
-        c_r *= r
+        np.multiply(da_n, g_n, out=work)
+        work *= r
         np.subtract(1.0, r, out=one_minus)
-        c_r *= one_minus  # (1 - z)(1 - n^2) g_n r (1 - r)
+        np.multiply(work, one_minus, out=c_r)  # (1 - z)(1 - n^2) g_n r (1 - r)
         np.multiply(da_n, r, out=c_n)  # (1 - z)(1 - n^2) r
-        coef = self._buffer("coef", (t_len, n, 3 * h), dtype)
-        np.copyto(coef.reshape(t_len, n, 3, h), planar.transpose(1, 2, 0, 3))
         # The recursion: delta_t = dL/dy_t + delta_{t+1} z_{t+1} + dgh_{t+1} W_hh^T.
         deltas = self._buffer("deltas", (t_len, n, h), dtype)
         np.copyto(deltas, grad_out.transpose(1, 0, 2))  # dL/dy_t, time-major; the loop adds the rest
