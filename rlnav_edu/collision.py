@@ -465,14 +465,20 @@ def inflate(grid_map: OccupancyMap, radius: float) -> OccupancyMap:
     """The map inflated by ``radius``: configuration-space obstacles for the disk.
 
     A cell is occupied in the result when a disk of ``radius`` centred at the
-    cell's centre collides in ``grid_map`` (:func:`disk_collides`).
+    cell's centre collides in ``grid_map`` (:func:`disk_collides`). The result is
+    cached on ``grid_map`` per radius (maps are read-only, so sharing it is safe):
+    planners and followers built again and again on one map inflate it once.
     """
     radius = _check_radius(radius)
-    rows, cols = np.indices(grid_map.shape)
-    x, y = grid_map.cell_to_world(rows, cols)
-    blocked = disk_collides(grid_map, np.stack([x, y], axis=-1), radius)
-    return grid_map.replace(occupied=blocked, name=f"{grid_map.name}-inflated-{radius:g}m",
-                            start=None, goal=None)
+    key = f"collision_inflated:{radius!r}"
+    cached = grid_map._cache.get(key)
+    if cached is None:
+        rows, cols = np.indices(grid_map.shape)
+        x, y = grid_map.cell_to_world(rows, cols)
+        blocked = disk_collides(grid_map, np.stack([x, y], axis=-1), radius)
+        cached = grid_map._cache[key] = grid_map.replace(
+            occupied=blocked, name=f"{grid_map.name}-inflated-{radius:g}m", start=None, goal=None)
+    return cached
 
 
 def free_components(grid_map: OccupancyMap, radius: float) -> np.ndarray:

@@ -249,6 +249,10 @@ def test_inflate_blocks_cells_within_the_radius():
     assert inflated.occupied[10, 1] and not inflated.occupied[10, 2]
     assert inflated.occupied.sum() == 400 - 16 * 16
     assert inflated.shape == grid_map.shape and inflated.resolution == 0.1
+    # cached per radius on the (read-only) map: the same object again, a fresh one per radius
+    assert inflate(grid_map, 0.15) is inflated and inflate(grid_map, 0.25) is not inflated
+    assert not inflated.occupied.flags.writeable and inflated._cache is not grid_map._cache
+    assert np.array_equal(inflate(room(n=20, resolution=0.1), 0.15).occupied, inflated.occupied)
 
 
 def door_map(door_cells: int) -> OccupancyMap:
