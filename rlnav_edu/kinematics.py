@@ -208,9 +208,9 @@ def body_arc(pose, v_x, v_y, omega, dt):
             v_x, v_y, omega = float(v_x), float(v_y), float(omega)
             try:
                 rows = [_arc_tuple(x, y, theta, v_x, v_y, omega, tau) for tau in dt.tolist()]
-            except ValueError:  # math.sin of an infinite angle: numpy's nan below
-                rows = None
-            if rows is not None:
+            except ValueError:  # math.sin of an infinite angle: numpy's form below gives nan
+                pass
+            else:
                 return np.array(rows, dtype=float).reshape(-1, 3)
     x, y, theta = _split_pose(pose)
     v_x = np.asarray(v_x, dtype=float)
