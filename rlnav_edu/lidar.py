@@ -46,6 +46,7 @@ __all__ = [
     "beam_cells",
     "boundary_segments",
     "cast_rays",
+    "cast_rays_many",
     "scan_reference",
 ]
 
@@ -188,6 +189,41 @@ class Lidar:
             np.minimum(ranges, self.max_range, out=ranges)
         if inside:
             ranges[:] = self.min_range
+        return np.maximum(ranges, self.min_range, out=ranges)
+
+    def scan_many(self, map: OccupancyMap, poses, rngs=None) -> np.ndarray:
+        """K scans at once: row ``k`` equals ``scan(map, poses[k], rngs[k])`` bit for bit.
+
+        The K casts share their numpy calls (:func:`cast_rays_many`), so a scan costs
+        a fraction of a lone :meth:`scan`'s time when K is in the tens; the noise of
+        scan ``k`` is drawn from ``rngs[k]`` exactly as :meth:`scan` draws it, so a
+        batch of worlds stepped together stays bit-identical to the same worlds
+        stepped one by one (:class:`~rlnav_edu.worlds.vector.NavVectorEnv`).
+
+        Parameters
+        ----------
+        map : OccupancyMap
+            The world, shared by all K poses.
+        poses : array_like, shape (K, 3)
+            Sensor poses ``(x [m], y [m], θ [rad])``.
+        rngs : sequence of K numpy.random.Generator, optional
+            One noise source per pose; required when ``noise_std > 0``.
+
+        Returns
+        -------
+        numpy.ndarray, float64, shape (K, n_beams)
+            Ranges [m] in ``[min_range, max_range]``.
+        """
+        ranges, inside = _cast_many(map, poses, self.angles, self.max_range)
+        if self.noise_std > 0:
+            if rngs is None or len(rngs) != ranges.shape[0]:
+                raise ValueError(f"Lidar.scan_many: noise_std={self.noise_std} m needs one "
+                                 f"numpy.random.Generator per pose as rngs= ({ranges.shape[0]} poses, "
+                                 f"got {'none' if rngs is None else len(rngs)})")
+            for k, rng in enumerate(rngs):
+                np.add(ranges[k], rng.normal(0.0, self.noise_std, size=self.n_beams), out=ranges[k])
+            np.minimum(ranges, self.max_range, out=ranges)
+        ranges[inside] = self.min_range
         return np.maximum(ranges, self.min_range, out=ranges)
 
 
@@ -668,3 +704,118 @@ def cast_rays(map: OccupancyMap, pose, angles, max_range: float) -> np.ndarray:
         Ranges [m] in ``[0, max_range]``; all 0 if the pose is in an occupied cell.
     """
     return _cast(map, pose, angles, max_range)[0]
+
+
+# ============================================================ many poses at once
+_PAIRS_PER_BLOCK = 1 << 16        # poses x segments x beams per block of cast_rays_many
+
+
+def _crossings_many(near: _NearSegments, u, w, dx, dy):
+    """:func:`_first_crossing` for ``m`` poses in one bucket: ``t`` [cells], shape (m, n_beams).
+
+    Every pose is tested against all of the bucket's segments, the non-facing ones
+    masked out instead of dropped, so the quotients, the on-segment test and the
+    minimum are element for element those of :func:`_crossing_block`: the result is
+    bit for bit the lone cast's.
+    """
+    origin = np.where(near.subtract_w[:, None, :], w[None, :, None], u[None, :, None])
+    numer = near.bounds[:, None, :] - origin                          # (3, m, segments)
+    facing = near.side * numer[0] > 0                                  # (m, segments)
+    n_v = near.n_vertical
+    directions = np.stack((dx, dy, dy, dx, dx))[:, :, None, :]         # (5, m, 1, beams)
+    quotients = np.empty((3, u.shape[0], numer.shape[2], dx.shape[1]))  # t, t_lo, t_hi
+    np.divide(numer[:, :, :n_v, None], directions[:3], out=quotients[:, :, :n_v])
+    np.divide(numer[:, :, n_v:, None], directions[2:], out=quotients[:, :, n_v:])
+    t, ends = quotients[0], quotients[1:]
+    np.subtract(ends, t, out=ends)
+    product = np.multiply(ends[0], ends[1], out=ends[0])
+    on_segment = product <= 0.0
+    on_segment &= t > 0.0
+    on_segment &= facing[:, :, None]
+    return np.minimum.reduce(t, axis=1, where=on_segment, initial=math.inf)
+
+
+def _all_segments(grid_map: OccupancyMap) -> _NearSegments:
+    """All of the map's boundary segments, ready for casting (cached per map)."""
+    cached = grid_map._cache.get("lidar_all_segments")
+    if cached is None:
+        grid_map._cache["lidar_all_segments"] = cached = _near_segments(*_boundary_segments(grid_map))
+    return cached
+
+
+def _cast_many(grid_map: OccupancyMap, poses, angles, max_range):
+    """:func:`_cast` for K poses: ranges (K, n) and inside (K,), row k bit for bit ``_cast(poses[k])``."""
+    if not isinstance(grid_map, OccupancyMap):
+        raise TypeError(f"expected an OccupancyMap, got {type(grid_map).__name__}")
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 3 or not np.all(np.isfinite(poses)):
+        raise ValueError(f"poses must be finite rows (x [m], y [m], theta [rad]), shape (K, 3); got "
+                         f"shape {poses.shape}")
+    max_range = _check_max_range(max_range)
+    angles = np.asarray(angles, dtype=float).reshape(-1)
+    x0, y0 = grid_map.origin
+    resolution = grid_map.resolution
+    u = (poses[:, 0] - x0) / resolution           # the lone cast's _grid_frame, element for element
+    w = (poses[:, 1] - y0) / resolution
+    col, row = np.floor(u), np.floor(w)
+    n_rows, n_cols = grid_map.shape
+    inside = ~((col >= 0) & (col < n_cols) & (row >= 0) & (row < n_rows))
+    on_map = np.flatnonzero(~inside)
+    occupied_up = grid_map.occupied[::-1]
+    inside[on_map] = occupied_up[row[on_map].astype(np.intp), col[on_map].astype(np.intp)]
+    ranges = np.zeros((poses.shape[0], angles.shape[0]))
+    cast = np.flatnonzero(~inside)
+    if cast.size == 0:
+        return ranges, inside
+    buckets = _buckets(grid_map, _reach(max_range / resolution + 1.0))
+    size = buckets.size
+    bucket = (w[cast] // size).astype(np.intp) * buckets.n_x + (u[cast] // size).astype(np.intp)
+    phi = poses[cast, 2:3] + angles
+    dx, dy = np.cos(phi), np.sin(phi)
+    groups = np.unique(bucket).tolist()
+    if len(groups) > 1:
+        # One pass over all of the map's segments instead of one per bucket, when that is
+        # not much more work: a segment outside a pose's bucket lies more than ``reach`` >=
+        # max_range cells away, so it can only add crossings beyond max_range, which the
+        # clipping below turns into max_range as before. The ranges are the same.
+        everything = _all_segments(grid_map)
+        if everything.bounds.shape[1] <= 2 * max(buckets.near[b].bounds.shape[1] for b in groups):
+            groups, bucket = [-1], np.full(cast.size, -1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for b in groups:
+            near = everything if b < 0 else buckets.near[b]
+            members = np.flatnonzero(bucket == b)
+            block = max(1, _PAIRS_PER_BLOCK // max(1, near.bounds.shape[1] * angles.shape[0]))
+            for start in range(0, members.size, block):
+                rows = members[start:start + block]
+                ranges[cast[rows]] = _crossings_many(near, u[cast[rows]], w[cast[rows]], dx[rows], dy[rows])
+    ranges[cast] *= resolution
+    np.minimum(ranges, max_range, out=ranges)
+    # Origins exactly on a grid line: the lone cast's degenerate-beam handling, pose by pose.
+    for k in cast[(u[cast] == col[cast]) | (w[cast] == row[cast])].tolist():
+        ranges[k] = _cast(grid_map, poses[k], angles, max_range)[0]
+    return ranges, inside
+
+
+def cast_rays_many(map: OccupancyMap, poses, angles, max_range: float) -> np.ndarray:
+    """:func:`cast_rays` from K poses at once: shape (K, n), row ``k`` bit for bit ``cast_rays(map,
+    poses[k], angles, max_range)``; the poses share their numpy calls (faster for K in the tens).
+
+    Parameters
+    ----------
+    map : OccupancyMap
+        The world; cells outside it count as occupied.
+    poses : array_like, shape (K, 3)
+        ``(x [m], y [m], θ [rad])`` per row.
+    angles : array_like, shape (n,)
+        Beam angles [rad] relative to each pose's θ.
+    max_range : float
+        Largest range [m].
+
+    Returns
+    -------
+    numpy.ndarray, shape (K, n)
+        Ranges [m] in ``[0, max_range]``; a row is all 0 where its pose is in an occupied cell.
+    """
+    return _cast_many(map, poses, angles, max_range)[0]
+

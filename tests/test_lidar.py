@@ -14,6 +14,7 @@ from rlnav_edu.lidar import (
     beam_angles,
     beam_cells,
     cast_rays,
+    cast_rays_many,
     scan_reference,
 )
 from rlnav_edu.maps import OccupancyMap
@@ -352,3 +353,68 @@ def test_varying_max_range_shares_few_caches():
     for distance in rng.uniform(0.1, 6.0, 200):          # e.g. line-of-sight checks to many goals
         cast_rays(grid, (1.0, 2.0, 0.3), [0.0], float(distance))
     assert sum(key.startswith("lidar_buckets") for key in grid._cache) <= 12
+
+
+# ------------------------------------------------------------- many poses at once
+def _bits(array):
+    return np.ascontiguousarray(array).view(np.int64)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cast_rays_many_equals_one_pose_at_a_time_bit_for_bit(seed):
+    """Random maps, random and degenerate poses (grid lines, axis headings, inside walls,
+    outside the map), short and long ranges: every row is the lone cast's, to the last bit."""
+    rng = np.random.default_rng(seed)
+    grid = random_map(rng, n_rows=int(rng.integers(8, 40)), n_cols=int(rng.integers(8, 40)))
+    x_min, x_max, y_min, y_max = grid.extent
+    poses = [random_pose(rng, grid, aligned=k % 3 == 0) for k in range(60)]
+    poses += [(x_min - 0.5, y_min, 0.0), (x_max + 1.0, 0.5 * (y_min + y_max), 1.0)]     # off the map
+    angles = beam_angles(int(rng.integers(1, 50)), 2 * math.pi)
+    for max_range in (0.3, 3.5, 40.0):
+        many = cast_rays_many(grid, poses, angles, max_range)
+        one = np.array([cast_rays(grid, pose, angles, max_range) for pose in poses])
+        assert many.shape == (len(poses), angles.size)
+        np.testing.assert_array_equal(_bits(many), _bits(one))
+
+
+def test_cast_rays_many_on_the_bundled_worlds():
+    from rlnav_edu.worlds.greenhouse import Greenhouse
+
+    env = Greenhouse()
+    rng = np.random.default_rng(5)
+    poses = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        poses.append(env.pose + rng.normal(0, [0.1, 0.1, 0.5]))
+    many = cast_rays_many(env.map, poses, env.lidar.angles, env.lidar.max_range)
+    one = np.array([cast_rays(env.map, pose, env.lidar.angles, env.lidar.max_range) for pose in poses])
+    np.testing.assert_array_equal(_bits(many), _bits(one))
+
+
+def test_scan_many_draws_each_pose_noise_from_its_own_generator():
+    grid = room_map()
+    lidar = Lidar(n_beams=30, min_range=0.1, max_range=3.0, noise_std=0.05)
+    poses = [(0.0, 2.0, 0.3), (2.5, 1.0, -2.0), (X_LO + 0.05, Y_LO + 0.05, 1.0), (-1.25, 0.75, 0.0)]
+    batch = lidar.scan_many(grid, poses, [np.random.default_rng(k) for k in range(4)])
+    alone = np.array([lidar.scan(grid, pose, rng=np.random.default_rng(k)) for k, pose in enumerate(poses)])
+    np.testing.assert_array_equal(_bits(batch), _bits(alone))
+    assert np.all(batch[3] == 0.1)                      # that pose is in the wall ring: min_range
+    noiseless = Lidar(n_beams=30, max_range=3.0)
+    np.testing.assert_array_equal(noiseless.scan_many(grid, poses),
+                                  [noiseless.scan(grid, pose) for pose in poses])
+
+
+def test_scan_many_bad_arguments():
+    grid = room_map()
+    noisy = Lidar(n_beams=8, noise_std=0.01)
+    with pytest.raises(ValueError, match="one numpy.random.Generator per pose"):
+        noisy.scan_many(grid, [(0.0, 2.0, 0.0)])
+    with pytest.raises(ValueError, match="one numpy.random.Generator per pose"):
+        noisy.scan_many(grid, [(0.0, 2.0, 0.0), (1.0, 2.0, 0.0)], [np.random.default_rng(0)])
+    with pytest.raises(ValueError, match=r"shape \(K, 3\)"):
+        cast_rays_many(grid, [0.0, 2.0, 0.0], [0.0], 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        cast_rays_many(grid, [(0.0, math.nan, 0.0)], [0.0], 1.0)
+    with pytest.raises(TypeError, match="OccupancyMap"):
+        cast_rays_many(np.zeros((3, 3)), [(0.0, 0.0, 0.0)], [0.0], 1.0)
+

@@ -23,7 +23,13 @@ from rlnav_edu.lidar import Lidar
 from rlnav_edu.maps import OccupancyMap
 from rlnav_edu.planning import _blocked_cells, distance_field
 from rlnav_edu.worlds._checks import non_negative, positive
-from rlnav_edu.worlds.local_goal import clearance_table, draw_local_goal, local_goal_table, snap_table
+from rlnav_edu.worlds.local_goal import (
+    PathProgressSteps,
+    clearance_table,
+    draw_local_goal,
+    local_goal_table,
+    snap_table,
+)
 from rlnav_edu.worlds.local_goal import shared_map as _shared_map
 from rlnav_edu.worlds.nav import ACTION_SETS, NavReward, NavWorld
 
@@ -170,7 +176,7 @@ def held_out_pairs(n: int = N_EVAL_PAIRS, seed: int = EVAL_SEED, **world: Any) -
     return pairs
 
 
-class Greenhouse(NavWorld):
+class Greenhouse(PathProgressSteps, NavWorld):
     r"""Seed S1's greenhouse: the A4WD1 skid-steer rover drives between plant rows to a goal.
 
     ## Description
@@ -347,6 +353,8 @@ class Greenhouse(NavWorld):
         self._eval_pairs = None
         self._eval_cells: set[tuple[int, int]] = set()
         self._goal_cell: tuple[int, int] | None = None
+        self._start_cells_for: tuple | None = None
+        self._start_cell_list = np.zeros(0, dtype=np.intp)
         if eval_pairs:
             self._load_eval_pairs()
         self._field = np.full(self.map.shape, math.inf)
@@ -401,9 +409,14 @@ class Greenhouse(NavWorld):
         self._field_list = self._field.ravel().tolist()
 
     def _start_cells(self) -> np.ndarray:
-        """Flat indices of the cells at least ``min_path_distance`` from this episode's goal by path."""
-        flat = self._field.ravel()
-        return np.flatnonzero(np.isfinite(flat) & (flat >= self.min_path_distance))
+        """Flat indices of the cells at least ``min_path_distance`` from this episode's goal by path
+        (kept until the goal cell changes)."""
+        key = (self._goal_cell, self.min_path_distance)
+        if self._start_cells_for != key:
+            flat = self._field.ravel()
+            self._start_cell_list = np.flatnonzero(np.isfinite(flat) & (flat >= self.min_path_distance))
+            self._start_cells_for = key
+        return self._start_cell_list
 
     def _pose_at(self, cell: int, heading: float) -> np.ndarray:
         x, y = self.map.cell_to_world(*divmod(cell, self.map.n_cols))
@@ -476,27 +489,6 @@ class Greenhouse(NavWorld):
         info.update(self._extra_info())
         return obs, info
 
-    def step(self, action):
-        before = self.pose.copy()
-        previous = self.path_distance
-        obs, _, terminated, truncated, info = super().step(action)
-        if info["collision"]:
-            self.path_length += math.hypot(self.pose[0] - before[0], self.pose[1] - before[1])
-            reward = self.reward_config.collision
-        else:
-            self.path_length += self._path_lengths[int(action)]
-            if info["is_success"]:
-                reward = self.reward_config.goal
-            else:
-                reward = (
-                    -self.reward_config.heading * abs(self._bearing) / math.pi
-                    - self.reward_config.step
-                    - self._clearance_penalty()
-                    + self.progress * (previous - self.path_distance)
-                )
-        info.update(self._extra_info())
-        return obs, float(reward), terminated, truncated, info
-
     # ------------------------------------------------------------ pieces
     def _observation(self, distance: float, error: float) -> np.ndarray:
         """S1's goal vector (goal distance, local-goal distance, local-goal bearing), then the beams.
@@ -523,13 +515,17 @@ class Greenhouse(NavWorld):
         obs[0] = 2.0 * min(distance, self.goal_distance_cap) / self.goal_distance_cap - 1.0
         obs[1] = 2.0 * min(local_distance, self.look_ahead) / self.look_ahead - 1.0
         obs[2] = self._bearing / math.pi
-        scaled = np.minimum(self.ranges, self.observe_range)
+        obs[3:] = self._beams()
+        return obs
+
+    def _beam_features(self, ranges: np.ndarray) -> np.ndarray:
+        """Ranges [m] capped at ``observe_range``, scaled to [-1, 1] (one scan or a batch)."""
+        scaled = np.minimum(ranges, self.observe_range)
         scaled *= self._range_scale
         scaled += self._range_offset
         np.minimum(scaled, 1.0, out=scaled)  # = np.clip(scaled, -1, 1), which costs more
         np.maximum(scaled, -1.0, out=scaled)
-        obs[3:] = scaled
-        return obs
+        return scaled
 
     def _extra_info(self) -> dict[str, Any]:
         return {

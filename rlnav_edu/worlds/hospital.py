@@ -25,6 +25,7 @@ from rlnav_edu.maps import OccupancyMap
 from rlnav_edu.planning import _blocked_cells, distance_field
 from rlnav_edu.worlds._checks import non_negative, positive
 from rlnav_edu.worlds.local_goal import (
+    PathProgressSteps,
     clearance_table,
     draw_local_goal,
     local_goal_table,
@@ -251,7 +252,7 @@ def held_out_trips(n: int = N_EVAL_TRIPS, seed: int = EVAL_SEED, *,
     return trips
 
 
-class HospitalLobby(NavWorld):
+class HospitalLobby(PathProgressSteps, NavWorld):
     r"""Seed S0's lobby: a telepresence robot drives from the entrance A to the ward B.
 
     ## Description
@@ -490,24 +491,6 @@ class HospitalLobby(NavWorld):
             raise ValueError(f"HospitalLobby: options[{name!r}] must be an integer in [0, {n}), "
                              f"got {value!r}")
         return int(value)
-
-    def step(self, action):
-        before_x, before_y = float(self.pose[0]), float(self.pose[1])
-        previous = self.path_distance
-        obs, _, terminated, truncated, info = super().step(action)
-        config = self.reward_config
-        if info["collision"]:
-            self.path_length += math.hypot(self.pose[0] - before_x, self.pose[1] - before_y)
-            reward = config.collision
-        else:
-            self.path_length += self._path_lengths[int(action)]
-            if info["is_success"]:
-                reward = config.goal
-            else:
-                reward = (-config.heading * abs(self._bearing) / math.pi - config.step
-                          - self._clearance_penalty() + self.progress * (previous - self.path_distance))
-        info.update(self._extra_info())
-        return obs, float(reward), terminated, truncated, info
 
     # ------------------------------------------------------------ pieces
     def _observation(self, distance: float, error: float) -> np.ndarray:

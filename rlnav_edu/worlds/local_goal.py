@@ -18,7 +18,48 @@ from rlnav_edu import collision
 from rlnav_edu.maps import OccupancyMap, load_map
 from rlnav_edu.planning import _blocked_cells, descent_steps
 
-__all__ = ["clearance_table", "draw_local_goal", "local_goal_table", "shared_map", "snap_table"]
+__all__ = ["PathProgressSteps", "clearance_table", "draw_local_goal", "local_goal_table", "shared_map",
+           "snap_table"]
+
+
+class PathProgressSteps:
+    r"""The step reward of the guided worlds (mixed in before :class:`~rlnav_edu.worlds.nav.NavWorld`).
+
+    .. math:: r_t = \begin{cases} r_{col} & \text{collision} \\ r_{goal} & \text{goal reached} \\
+              -c_h |e_l| / \pi - c_s - c_{clear}(\ell) + c_p (D(p_{t-1}) - D(p_t)) & \text{else}
+              \end{cases}
+
+    with ``e_l`` the bearing of the local goal (S1 section 11.4.2's heading term), ``D`` the
+    distance field to the goal [m] (the progress term telescopes: a loop earns nothing) and
+    ``c_clear`` NavWorld's clearance penalty. Also accumulates :attr:`path_length`, the
+    centre path driven [m] (SPL's denominator). Used by
+    :class:`~rlnav_edu.worlds.greenhouse.Greenhouse` and
+    :class:`~rlnav_edu.worlds.hospital.HospitalLobby`; the host provides ``progress``,
+    ``path_distance``, ``_bearing`` and ``_extra_info()``.
+    """
+
+    def _move(self, a: int) -> bool:
+        self._before_xy = (float(self.pose[0]), float(self.pose[1]))
+        self._previous_path_distance = self.path_distance
+        return super()._move(a)
+
+    def _outcome(self, a: int, collided: bool):
+        obs, _, terminated, truncated, info = super()._outcome(a, collided)
+        config = self.reward_config
+        if collided:
+            before_x, before_y = self._before_xy
+            self.path_length += math.hypot(self.pose[0] - before_x, self.pose[1] - before_y)
+            reward = config.collision
+        else:
+            self.path_length += self._path_lengths[a]
+            if info["is_success"]:
+                reward = config.goal
+            else:
+                reward = (-config.heading * abs(self._bearing) / math.pi - config.step
+                          - self._clearance_penalty()
+                          + self.progress * (self._previous_path_distance - self.path_distance))
+        info.update(self._extra_info())
+        return obs, float(reward), terminated, truncated, info
 
 
 def draw_local_goal(frame: np.ndarray, grid_map: OccupancyMap, local_goal) -> np.ndarray:

@@ -253,6 +253,7 @@ class NavWorld(gym.Env):
         self.pose = np.zeros(3)
         self.goal_xy = np.zeros(2)
         self.ranges = np.full(n_beams, float(self.lidar.max_range))
+        self._given_beams: tuple[np.ndarray, np.ndarray] | None = None   # (ranges, their features)
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
 
@@ -261,7 +262,11 @@ class NavWorld(gym.Env):
         pose = np.array(start, dtype=float).reshape(-1)
         if pose.shape != (3,) or not np.all(np.isfinite(pose)):
             raise ValueError(f"NavWorld: start must be (x [m], y [m], θ [rad]), got {start!r}")
-        if collision.disk_collides(self.map, pose[:2], self.radius):
+        # The clearance bound of step's shortcut certifies most starts in a lookup (d >= bound >=
+        # radius: no collision); the exact test decides the rest.
+        certified = hasattr(self, "_reach") and collision.clearance_lower_bound(
+            self.map, float(pose[0]), float(pose[1]), self._reach) >= self.radius
+        if not certified and collision.disk_collides(self.map, pose[:2], self.radius):
             raise ValueError(f"NavWorld: start {tuple(pose)} collides: a disk of radius {self.radius} m "
                              f"there overlaps an occupied cell or leaves the map {self.map.name!r}")
         pose[2] = wrap_angle_float(float(pose[2]))
@@ -359,9 +364,28 @@ class NavWorld(gym.Env):
         return self._observation(distance, error), self._info(distance, False, False)
 
     def step(self, action):
+        """Move (:meth:`_move`), scan (:meth:`_scan`), then score (:meth:`_outcome`).
+
+        The three phases are methods so that :class:`~rlnav_edu.worlds.vector.NavVectorEnv`
+        can run them for many worlds with one batched scan in the middle; subclasses
+        change a step by overriding :meth:`_move` or :meth:`_outcome`, not ``step``.
+        """
+        a = self._checked_action(action)
+        collided = self._move(a)
+        self.ranges = self._scan()
+        return self._outcome(a, collided)
+
+    def _checked_action(self, action) -> int:
         a = int(action)
         if not 0 <= a < len(self.commands):
             raise ValueError(f"NavWorld: action {action!r} is outside Discrete({len(self.commands)})")
+        return a
+
+    def _move(self, a: int) -> bool:
+        """Drive command ``a`` for ``dt`` (exact swept test); update the pose and step count.
+
+        Returns whether the footprint touched an obstacle (the pose then stops at contact).
+        """
         x, y, theta = self.pose.tolist()
         length = self._path_lengths[a]
         if collision.clearance_lower_bound(self.map, x, y, self._reach) >= self.radius + length:
@@ -379,9 +403,12 @@ class NavWorld(gym.Env):
             self.pose, collided, _ = collision.sweep_arc(
                 self.map, self.pose, v, omega, self.dt, self.radius, motion=self.motion(a),
                 path_length=length)
-            x, y, theta = self.pose.tolist()
         self.steps += 1
-        self.ranges = self._scan()
+        return collided
+
+    def _outcome(self, a: int, collided: bool):
+        """``(obs, reward, terminated, truncated, info)`` of the step just moved and scanned."""
+        x, y, theta = self.pose.tolist()
         if self.render_mode is not None:
             self.trail.append((x, y))
         gx, gy = self.goal_xy.tolist()
@@ -440,11 +467,26 @@ class NavWorld(gym.Env):
         """
         n = self.ranges.shape[0]
         obs = np.empty(n + 3, dtype=np.float32)
-        obs[:n] = self.ranges * self._range_scale + self._range_offset
+        obs[:n] = self._beams()
         obs[n] = 2.0 * min(distance, self.distance_cap) / self.distance_cap - 1.0
         obs[n + 1] = math.sin(error)
         obs[n + 2] = math.cos(error)
         return obs
+
+    def _beam_features(self, ranges: np.ndarray) -> np.ndarray:
+        """The observation's beam entries from ``ranges`` [m]: ``ranges * scale + offset`` in [-1, 1].
+
+        Elementwise, so it takes one scan (n,) or K scans (K, n) alike
+        (:class:`~rlnav_edu.worlds.vector.NavVectorEnv` scales a batch in one go).
+        """
+        return ranges * self._range_scale + self._range_offset
+
+    def _beams(self) -> np.ndarray:
+        """:meth:`_beam_features` of the current scan, or the batch's row when a vector env set it."""
+        given = self._given_beams
+        if given is not None and given[0] is self.ranges:
+            return given[1]
+        return self._beam_features(self.ranges)
 
     def _info(self, distance: float, success: bool, collided: bool) -> dict[str, Any]:
         return {"pose": self.pose.copy(), "goal": self.goal_xy.copy(), "is_success": bool(success),

@@ -47,11 +47,21 @@ PRESETS: dict[str, tuple[str, int | None, dict]] = {
 }
 
 
+#: id -> vector entry point (rlnav_edu.worlds.vector): ``gymnasium.make_vec(id, num_envs=K,
+#: vectorization_mode="vector_entry_point")`` steps K worlds with one batched LiDAR cast.
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    "rlnav_edu/Nav-v0": "rlnav_edu.worlds.vector:nav_vector_env",
+    "rlnav_edu/Greenhouse-v0": "rlnav_edu.worlds.vector:greenhouse_vector_env",
+    "rlnav_edu/HospitalLobby-v0": "rlnav_edu.worlds.vector:hospital_vector_env",
+}
+
+
 def _register_all() -> None:
     for env_id, (entry_point, max_steps, kwargs) in PRESETS.items():
         if env_id in registry:
             continue
-        register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps, kwargs=kwargs)
+        register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps, kwargs=kwargs,
+                 vector_entry_point=VECTOR_ENTRY_POINTS.get(env_id))
 
 
 _register_all()

@@ -223,8 +223,8 @@ class SquareRoom(NavWorld):
         self._distance = info["distance"]
         return obs, info
 
-    def step(self, action):
-        obs, reward, terminated, truncated, info = super().step(action)
+    def _outcome(self, a: int, collided: bool):
+        obs, reward, terminated, truncated, info = super()._outcome(a, collided)
         distance = info["distance"]
         reward += self.progress * (self._distance - distance)
         self._distance = distance

@@ -1,0 +1,244 @@
+r"""NavVectorEnv: K NavWorld robots stepped in one call, their K LiDAR scans cast together.
+
+A LiDAR scan is most of a :class:`~rlnav_edu.worlds.nav.NavWorld` step, and most of a
+scan's time is the fixed cost of its numpy calls, not arithmetic (``docs/greenhouse.md``).
+gymnasium's :class:`~gymnasium.vector.SyncVectorEnv` steps K copies of a world one after
+the other and pays that cost K times. :class:`NavVectorEnv` runs the same three phases
+of :meth:`NavWorld.step <rlnav_edu.worlds.nav.NavWorld.step>` for every world, in the
+same order and from the same generators, but casts the K scans of a step in one batch
+(:meth:`Lidar.scan_many <rlnav_edu.lidar.Lidar.scan_many>`):
+
+1. every world drives its command (:meth:`~rlnav_edu.worlds.nav.NavWorld._move`: the
+   exact swept test, world by world);
+2. the K scans are cast at once, each world's noise drawn from its own generator;
+3. every world scores its step (:meth:`~rlnav_edu.worlds.nav.NavWorld._outcome`).
+
+So its observations, rewards, flags and infos are those of ``SyncVectorEnv`` over the
+same worlds, bit for bit (tested), with the same autoreset rule
+(:attr:`~gymnasium.vector.AutoresetMode.NEXT_STEP`: the step after an episode ends resets
+that world and returns its first observation with reward 0), seeds ``seed + i`` and
+``options["reset_mask"]``. A step counts as K environment steps.
+
+Get one with ``gymnasium.make_vec("rlnav_edu/Greenhouse-v0", num_envs=16,
+vectorization_mode="vector_entry_point")`` (also ``Nav-v0`` and ``HospitalLobby-v0``), or
+build it from any NavWorld class: ``NavVectorEnv(Greenhouse, 16, goal=(0.75, 3.0))``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium.error import ResetNeeded
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from rlnav_edu.maps import load_map
+from rlnav_edu.worlds.nav import NavWorld
+
+__all__ = ["NavVectorEnv", "greenhouse_vector_env", "hospital_vector_env", "nav_vector_env"]
+
+_SCALARS = (bool, int, float, np.number, np.bool_)
+
+
+class NavVectorEnv(VectorEnv):
+    """``num_envs`` copies of a NavWorld, stepped together with one batched LiDAR cast per step.
+
+    Parameters
+    ----------
+    world : type or str
+        A :class:`~rlnav_edu.worlds.nav.NavWorld` subclass, or its ``"module:Class"`` path.
+    num_envs : int
+        Number of worlds K, ≥ 1.
+    max_episode_steps : int, optional
+        gymnasium's :class:`~gymnasium.wrappers.TimeLimit` per world: ``truncated`` once a
+        world has taken this many steps since its reset (``gymnasium.make_vec`` passes the
+        registered limit, as ``gymnasium.make`` wraps a lone world in it).
+    render_mode : str, optional
+        Passed to every world; :meth:`render` returns the K frames.
+    **kwargs
+        Keyword arguments of ``world``, the same for every copy.
+
+    Attributes
+    ----------
+    envs : list of NavWorld
+        The K worlds (read their state, e.g. ``envs[i].pose``; step them only through this env).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP,
+                                          "render_modes": ["rgb_array"]}
+
+    def __init__(self, world, num_envs: int = 1, *, max_episode_steps: int | None = None,
+                 render_mode: str | None = None, **kwargs) -> None:
+        world = _world_class(world)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ValueError(f"NavVectorEnv: num_envs must be a positive integer, got {num_envs!r}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or int(max_episode_steps) != max_episode_steps
+            or max_episode_steps < 1
+        ):
+            raise ValueError(f"NavVectorEnv: max_episode_steps must be a positive integer or None, "
+                             f"got {max_episode_steps!r}")
+        self.envs: list[NavWorld] = [world(render_mode=render_mode, **kwargs) for _ in range(int(num_envs))]
+        first = self.envs[0]
+        self.num_envs = len(self.envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        # A world scans through NavWorld._scan unless its class replaces it; those scan alone.
+        self._batched = type(first)._scan is NavWorld._scan
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._obs: list[np.ndarray | None] = [None] * self.num_envs
+        self._needs_reset = True
+
+    # ------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        """Reset every world (``seed`` int: world ``i`` gets ``seed + i``), or those in
+        ``options["reset_mask"]`` (a bool array of shape (num_envs,)), as ``SyncVectorEnv``."""
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"NavVectorEnv.reset: seed must be an int, None or a list of "
+                                 f"{self.num_envs} seeds, got {len(seeds)}")
+        options = dict(options) if options else {}
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask = np.ones(self.num_envs, dtype=bool)
+        elif not isinstance(mask, np.ndarray) or mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            raise ValueError(f"NavVectorEnv.reset: options['reset_mask'] must be a bool numpy array of "
+                             f"shape ({self.num_envs},), got {mask!r}")
+        elif not mask.any():
+            raise ValueError("NavVectorEnv.reset: options['reset_mask'] resets no world")
+        elif self._needs_reset and not mask.all():
+            raise ResetNeeded("NavVectorEnv: reset every world once before a masked reset")
+        infos: list[dict | None] = [None] * self.num_envs
+        for i in np.flatnonzero(mask).tolist():
+            self._obs[i], infos[i] = self.envs[i].reset(seed=seeds[i], options=options or None)
+            self._elapsed[i] = 0
+            self._autoreset[i] = False
+        self._needs_reset = False
+        return np.stack(self._obs), self._stack_infos(infos)
+
+    def step(self, actions):
+        """Step every world with its action; a world whose episode ended last step is reset instead."""
+        if self._needs_reset:
+            raise ResetNeeded("NavVectorEnv: call reset() before step()")
+        actions = np.asarray(actions)
+        if actions.shape != (self.num_envs,):
+            raise ValueError(f"NavVectorEnv.step: expected {self.num_envs} actions (shape "
+                             f"({self.num_envs},)), got shape {actions.shape}")
+        rewards = np.zeros(self.num_envs)
+        terminations = np.zeros(self.num_envs, dtype=bool)
+        truncations = np.zeros(self.num_envs, dtype=bool)
+        infos: list[dict | None] = [None] * self.num_envs
+        moved, commands, collided = [], [], []
+        for i, env in enumerate(self.envs):
+            if self._autoreset[i]:
+                self._obs[i], infos[i] = env.reset()
+                self._elapsed[i] = 0
+            else:
+                a = env._checked_action(actions[i])
+                collided.append(env._move(a))
+                commands.append(a)
+                moved.append(i)
+        self._scan(moved)
+        limit = self.max_episode_steps
+        for i, a, hit in zip(moved, commands, collided, strict=True):
+            outcome = self.envs[i]._outcome(a, hit)
+            self._obs[i], rewards[i], terminations[i], truncations[i], infos[i] = outcome
+            self._elapsed[i] += 1
+            if limit is not None and self._elapsed[i] >= limit:
+                truncations[i] = True
+        self._autoreset = terminations | truncations
+        return np.stack(self._obs), rewards, terminations, truncations, self._stack_infos(infos)
+
+    def render(self):
+        """The K worlds' frames (a tuple; ``None`` entries without a render mode)."""
+        return tuple(env.render() for env in self.envs)
+
+    def close_extras(self, **kwargs) -> None:
+        for env in self.envs:
+            env.close()
+
+    # ------------------------------------------------------------ pieces
+    def _scan(self, moved: list[int]) -> None:
+        """Set ``ranges`` of the worlds in ``moved``: one :meth:`Lidar.scan_many` per shared map."""
+        if not self._batched:
+            for i in moved:
+                self.envs[i].ranges = self.envs[i]._scan()
+            return
+        groups: dict[int, list[int]] = {}
+        for i in moved:
+            groups.setdefault(id(self.envs[i].map), []).append(i)
+        for members in groups.values():
+            worlds = [self.envs[i] for i in members]
+            lidar = worlds[0].lidar
+            if len(worlds) == 1 or any(world.lidar != lidar for world in worlds):
+                for world in worlds:
+                    world.ranges = world._scan()
+                continue
+            poses = np.stack([world.pose for world in worlds])
+            rngs = [world.np_random for world in worlds] if lidar.noise_std > 0 else None
+            batch = lidar.scan_many(worlds[0].map, poses, rngs)
+            features = worlds[0]._beam_features(batch)        # the copies share their settings
+            for world, ranges, beams in zip(worlds, batch, features, strict=True):
+                world.ranges = ranges
+                world._given_beams = (ranges, beams)
+
+    def _stack_infos(self, infos: list[dict | None]) -> dict[str, Any]:
+        """The worlds' info dicts as ``SyncVectorEnv`` batches them: an array per key, ``_key`` masks."""
+        present = [info for info in infos if info is not None]
+        keys = present[0].keys() if present else ()
+        if len(present) == self.num_envs and all(info.keys() == keys for info in present) and all(
+            isinstance(value, _SCALARS) or isinstance(value, np.ndarray) for value in present[0].values()
+        ):
+            out: dict[str, Any] = {}
+            for key, first in present[0].items():
+                dtype = first.dtype if isinstance(first, np.ndarray) else type(first)
+                out[key] = np.array([info[key] for info in present], dtype=dtype)
+                out[f"_{key}"] = np.ones(self.num_envs, dtype=bool)
+            return out
+        out = {}
+        for i, info in enumerate(infos):
+            if info is not None:
+                out = self._add_info(out, info, i)
+        return out
+
+
+def _world_class(world) -> type[NavWorld]:
+    if isinstance(world, str):
+        module, _, name = world.partition(":")
+        try:
+            world = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError, ValueError):
+            raise ValueError(f"NavVectorEnv: world={world!r} is not an importable 'module:Class' "
+                             "path") from None
+    if not (isinstance(world, type) and issubclass(world, NavWorld)):
+        raise TypeError(f"NavVectorEnv: world must be a NavWorld subclass, got {world!r}")
+    return world
+
+
+# ------------------------------------------------------------ registered vector entry points
+def nav_vector_env(num_envs: int = 1, **kwargs) -> NavVectorEnv:
+    """``gymnasium.make_vec("rlnav_edu/Nav-v0", ...)``: the map is loaded once and shared."""
+    kwargs["map"] = load_map(kwargs.get("map", "room"))
+    return NavVectorEnv(NavWorld, num_envs, **kwargs)
+
+
+def greenhouse_vector_env(num_envs: int = 1, **kwargs) -> NavVectorEnv:
+    """``gymnasium.make_vec("rlnav_edu/Greenhouse-v0", ...)``."""
+    return NavVectorEnv("rlnav_edu.worlds.greenhouse:Greenhouse", num_envs, **kwargs)
+
+
+def hospital_vector_env(num_envs: int = 1, **kwargs) -> NavVectorEnv:
+    """``gymnasium.make_vec("rlnav_edu/HospitalLobby-v0", ...)``."""
+    return NavVectorEnv("rlnav_edu.worlds.hospital:HospitalLobby", num_envs, **kwargs)
