@@ -407,9 +407,9 @@ def test_scan_many_draws_each_pose_noise_from_its_own_generator():
 def test_scan_many_bad_arguments():
     grid = room_map()
     noisy = Lidar(n_beams=8, noise_std=0.01)
-    with pytest.raises(ValueError, match="one numpy.random.Generator per pose"):
+    with pytest.raises(ValueError, match=r"one numpy\.random\.Generator per pose"):
         noisy.scan_many(grid, [(0.0, 2.0, 0.0)])
-    with pytest.raises(ValueError, match="one numpy.random.Generator per pose"):
+    with pytest.raises(ValueError, match=r"one numpy\.random\.Generator per pose"):
         noisy.scan_many(grid, [(0.0, 2.0, 0.0), (1.0, 2.0, 0.0)], [np.random.default_rng(0)])
     with pytest.raises(ValueError, match=r"shape \(K, 3\)"):
         cast_rays_many(grid, [0.0, 2.0, 0.0], [0.0], 1.0)

@@ -6,9 +6,12 @@ world the way a trained policy does: a scripted follower of the local goal (turn
 on the spot while the local goal is more than 0.3 π off, arc while it is more than
 0.05 π off, else drive forward), from random starts to a fixed goal (so a reset
 reuses the goal's distance field and the steps are what is timed). A reset with a
-new goal (one distance field and local-goal table) is timed on its own. Measure with
+new goal (one distance field and local-goal table) is timed on its own. The same follower
+drives ``VECTOR_ENVS`` greenhouses at once through ``gymnasium.make_vec(...,
+vectorization_mode="vector_entry_point")`` (:class:`~rlnav_edu.worlds.vector.NavVectorEnv`:
+one batched LiDAR cast per step), ``N_STEPS`` environment steps in all. Measure with
 ``python -m pytest tests/benchmarks/test_bench_greenhouse.py --benchmark-enable``;
-steps/s = ``N_STEPS / mean``.
+steps/s = ``N_STEPS / mean`` for each (environment steps for the vector env).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import rlnav_edu  # noqa: F401  (registers the environments)
 from tests.benchmarks.rollout import replay
 
 N_STEPS = 5_000
+VECTOR_ENVS = 32
 
 
 def follow_local_goal(env: gym.Env, n_steps: int) -> int:
@@ -43,6 +47,24 @@ def follow_local_goal(env: gym.Env, n_steps: int) -> int:
     return episodes
 
 
+def follower_actions(bearing: np.ndarray) -> np.ndarray:
+    """:func:`follow_local_goal`'s rule for a batch of local-goal bearings ``obs[:, 2]``."""
+    turn = np.where(bearing > 0, 3, 4)
+    arc = np.where(bearing > 0, 1, 2)
+    return np.where(np.abs(bearing) < 0.05, 0, np.where(np.abs(bearing) < 0.3, arc, turn))
+
+
+def follow_local_goal_vector(env, n_steps: int) -> int:
+    """The follower in ``env.num_envs`` worlds at once for ``n_steps`` environment steps in all;
+    return the episodes finished."""
+    obs, _ = env.reset(seed=0)
+    episodes = 0
+    for _ in range(n_steps // env.num_envs):
+        obs, _, terminated, truncated, _ = env.step(follower_actions(obs[:, 2]))
+        episodes += int(np.count_nonzero(terminated | truncated))
+    return episodes
+
+
 @pytest.mark.benchmark(group="greenhouse-step")
 def test_bench_nav_v0_random_actions(benchmark):
     env = gym.make("rlnav_edu/Nav-v0")
@@ -55,6 +77,27 @@ def test_bench_greenhouse_v0_local_goal_follower(benchmark):
     env = gym.make("rlnav_edu/Greenhouse-v0", goal=(0.75, 3.0))
     assert env.unwrapped.lidar.n_beams == 104
     assert benchmark(follow_local_goal, env, N_STEPS) > 0
+
+
+@pytest.mark.benchmark(group="greenhouse-step")
+def test_bench_greenhouse_v0_vector_local_goal_follower(benchmark):
+    env = gym.make_vec("rlnav_edu/Greenhouse-v0", num_envs=VECTOR_ENVS,
+                       vectorization_mode="vector_entry_point", goal=(0.75, 3.0))
+    assert benchmark(follow_local_goal_vector, env, N_STEPS) > 0
+
+
+def test_vector_follower_is_the_single_follower():
+    """The batched rule picks the single follower's action for every bearing."""
+    bearings = np.linspace(-1, 1, 401, dtype=np.float32)
+    expected = []
+    for bearing in bearings:
+        if abs(bearing) < 0.05:
+            expected.append(0)
+        elif abs(bearing) < 0.3:
+            expected.append(1 if bearing > 0 else 2)
+        else:
+            expected.append(3 if bearing > 0 else 4)
+    np.testing.assert_array_equal(follower_actions(bearings), expected)
 
 
 @pytest.mark.benchmark(group="greenhouse-reset")
