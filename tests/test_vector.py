@@ -96,8 +96,12 @@ def test_errors_are_clear():
     vec.reset(seed=0)
     with pytest.raises(ValueError, match=r"expected 2 actions"):
         vec.step(np.array([0, 0, 0]))
+    poses = [env.pose.copy() for env in vec.envs]
     with pytest.raises(ValueError, match="outside Discrete"):
         vec.step(np.array([0, 9]))
+    for env, pose in zip(vec.envs, poses, strict=True):       # nothing moved, not even world 0
+        np.testing.assert_array_equal(env.pose, pose)
+        assert env.steps == 0
     with pytest.raises(ValueError, match="reset_mask"):
         vec.reset(options={"reset_mask": [True, False]})
     with pytest.raises(ValueError, match="2 seeds"):

@@ -140,16 +140,13 @@ class NavVectorEnv(VectorEnv):
         terminations = np.zeros(self.num_envs, dtype=bool)
         truncations = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict | None] = [None] * self.num_envs
-        moved, commands, collided = [], [], []
-        for i, env in enumerate(self.envs):
-            if self._autoreset[i]:
-                self._obs[i], infos[i] = env.reset()
-                self._elapsed[i] = 0
-            else:
-                a = env._checked_action(actions[i])
-                collided.append(env._move(a))
-                commands.append(a)
-                moved.append(i)
+        # Every action is checked before any world moves: a bad one leaves every world as it was.
+        moved = np.flatnonzero(~self._autoreset).tolist()
+        commands = [self.envs[i]._checked_action(actions[i]) for i in moved]
+        for i in np.flatnonzero(self._autoreset).tolist():
+            self._obs[i], infos[i] = self.envs[i].reset()
+            self._elapsed[i] = 0
+        collided = [self.envs[i]._move(a) for i, a in zip(moved, commands, strict=True)]
         self._scan(moved)
         limit = self.max_episode_steps
         for i, a, hit in zip(moved, commands, collided, strict=True):
