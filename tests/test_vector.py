@@ -106,6 +106,8 @@ def test_errors_are_clear():
         vec.reset(options={"reset_mask": [True, False]})
     with pytest.raises(ValueError, match="2 seeds"):
         vec.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="2 seeds"):
+        vec.reset(seed=True)
     with pytest.raises(ValueError, match="num_envs"):
         NavVectorEnv(Greenhouse, 0)
     with pytest.raises(ValueError, match="num_envs"):

@@ -105,10 +105,10 @@ class NavVectorEnv(VectorEnv):
         elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
+            seeds = list(seed) if isinstance(seed, list | tuple | np.ndarray) else None
+            if seeds is None or len(seeds) != self.num_envs:
                 raise ValueError(f"NavVectorEnv.reset: seed must be an int, None or a list of "
-                                 f"{self.num_envs} seeds, got {len(seeds)}")
+                                 f"{self.num_envs} seeds, got {seed!r}")
         options = dict(options) if options else {}
         mask = options.pop("reset_mask", None)
         if mask is None:
