@@ -184,11 +184,22 @@ class Lidar:
             raise ValueError(f"Lidar.scan: noise_std={self.noise_std} m needs a numpy.random.Generator "
                              "as rng= (no hidden randomness); pass e.g. env.np_random")
         ranges, inside = _cast(map, pose, self.angles, self.max_range)
-        if self.noise_std > 0:
-            np.add(ranges, rng.normal(0.0, self.noise_std, size=self.n_beams), out=ranges)
+        noise = rng.normal(0.0, self.noise_std, size=self.n_beams) if self.noise_std > 0 else None
+        return self._readings(ranges, inside, noise)
+
+    def _readings(self, ranges, inside, noise):
+        """``clip(d + ε, min_range, max_range)`` in place, ``min_range`` where ``inside``.
+
+        ``ranges`` (n,) or (K, n) exact distances, ``inside`` a bool or (K,) bools,
+        ``noise`` ε of the shape of ``ranges`` or None.
+        """
+        if noise is not None:
+            np.add(ranges, noise, out=ranges)
             np.minimum(ranges, self.max_range, out=ranges)
-        if inside:
+        if inside is True:          # one scan (a plain test: indexing with a bool costs µs)
             ranges[:] = self.min_range
+        elif inside is not False:   # a batch's (K,) mask
+            ranges[inside] = self.min_range
         return np.maximum(ranges, self.min_range, out=ranges)
 
     def scan_many(self, map: OccupancyMap, poses, rngs=None) -> np.ndarray:
@@ -215,16 +226,14 @@ class Lidar:
             Ranges [m] in ``[min_range, max_range]``.
         """
         ranges, inside = _cast_many(map, poses, self.angles, self.max_range)
+        noise = None
         if self.noise_std > 0:
             if rngs is None or len(rngs) != ranges.shape[0]:
                 raise ValueError(f"Lidar.scan_many: noise_std={self.noise_std} m needs one "
                                  f"numpy.random.Generator per pose as rngs= ({ranges.shape[0]} poses, "
                                  f"got {'none' if rngs is None else len(rngs)})")
-            for k, rng in enumerate(rngs):
-                np.add(ranges[k], rng.normal(0.0, self.noise_std, size=self.n_beams), out=ranges[k])
-            np.minimum(ranges, self.max_range, out=ranges)
-        ranges[inside] = self.min_range
-        return np.maximum(ranges, self.min_range, out=ranges)
+            noise = np.stack([rng.normal(0.0, self.noise_std, size=self.n_beams) for rng in rngs])
+        return self._readings(ranges, inside, noise)
 
 
 S1_LIDAR = Lidar.s1()
@@ -616,22 +625,27 @@ def _pairs_by_angle(numer, n_v, phi):
     return segment, beam
 
 
-def _crossing_block(numer, n_v, directions):
-    """:func:`_first_crossing` for one block of facing segments (the first ``n_v`` vertical).
+def _crossing_block(numer, n_v, directions, facing=None):
+    """:func:`_first_crossing` for one block of segments (the first ``n_v`` vertical).
 
-    ``directions`` has shape (5, 1, n_beams). The quotients are laid out segment by
-    beam, beams innermost (contiguous), so each division and the minimum over the
-    segments run along whole rows.
+    ``numer`` has shape (3, ..., n_segments) and ``directions`` (5, ..., 1, n_beams), the
+    leading ``...`` empty for one pose or (m,) for m poses (:func:`_cast_many`). The
+    quotients are laid out segment by beam, beams innermost (contiguous), so each
+    division and the minimum over the segments run along whole rows. ``facing``, shape
+    (..., n_segments), masks out the segments that do not face the pose (one pose's are
+    dropped before the call instead, so there it is None). Returns shape (..., n_beams).
     """
-    quotients = np.empty((3, numer.shape[1], directions.shape[2]))   # t, t_lo, t_hi per segment and beam
-    np.divide(numer[:, :n_v, None], directions[:3], out=quotients[:, :n_v])
-    np.divide(numer[:, n_v:, None], directions[2:], out=quotients[:, n_v:])
+    quotients = np.empty((3, *numer.shape[1:], directions.shape[-1]))   # t, t_lo, t_hi per segment, beam
+    np.divide(numer[..., :n_v, None], directions[:3], out=quotients[..., :n_v, :])
+    np.divide(numer[..., n_v:, None], directions[2:], out=quotients[..., n_v:, :])
     t, ends = quotients[0], quotients[1:]
     np.subtract(ends, t, out=ends)                                   # t_lo − t, t_hi − t, in place
     product = np.multiply(ends[0], ends[1], out=ends[0])
     on_segment = product <= 0.0
     on_segment &= t > 0.0
-    return np.minimum.reduce(t, axis=0, where=on_segment, initial=math.inf)
+    if facing is not None:
+        on_segment &= facing[..., None]
+    return np.minimum.reduce(t, axis=-2, where=on_segment, initial=math.inf)
 
 
 def _touching(segments, p_n, p_t) -> bool:
@@ -714,25 +728,15 @@ def _crossings_many(near: _NearSegments, u, w, dx, dy):
     """:func:`_first_crossing` for ``m`` poses in one bucket: ``t`` [cells], shape (m, n_beams).
 
     Every pose is tested against all of the bucket's segments, the non-facing ones
-    masked out instead of dropped, so the quotients, the on-segment test and the
-    minimum are element for element those of :func:`_crossing_block`: the result is
-    bit for bit the lone cast's.
+    masked out instead of dropped (the arrays stay rectangular), by the same
+    :func:`_crossing_block` as one pose: the quotients, the on-segment test and the
+    minimum are element for element the lone cast's, so the result is bit for bit too.
     """
     origin = np.where(near.subtract_w[:, None, :], w[None, :, None], u[None, :, None])
     numer = near.bounds[:, None, :] - origin                          # (3, m, segments)
     facing = near.side * numer[0] > 0                                  # (m, segments)
-    n_v = near.n_vertical
     directions = np.stack((dx, dy, dy, dx, dx))[:, :, None, :]         # (5, m, 1, beams)
-    quotients = np.empty((3, u.shape[0], numer.shape[2], dx.shape[1]))  # t, t_lo, t_hi
-    np.divide(numer[:, :, :n_v, None], directions[:3], out=quotients[:, :, :n_v])
-    np.divide(numer[:, :, n_v:, None], directions[2:], out=quotients[:, :, n_v:])
-    t, ends = quotients[0], quotients[1:]
-    np.subtract(ends, t, out=ends)
-    product = np.multiply(ends[0], ends[1], out=ends[0])
-    on_segment = product <= 0.0
-    on_segment &= t > 0.0
-    on_segment &= facing[:, :, None]
-    return np.minimum.reduce(t, axis=1, where=on_segment, initial=math.inf)
+    return _crossing_block(numer, near.n_vertical, directions, facing)
 
 
 def _all_segments(grid_map: OccupancyMap) -> _NearSegments:
