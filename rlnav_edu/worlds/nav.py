@@ -230,9 +230,6 @@ class NavWorld(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"NavWorld: render_mode={render_mode!r}; expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self.start = None if start is None else self._checked_start(start)
-        self.goal = None if goal is None else self._checked_goal(goal)
-
         n_beams = int(self.lidar.n_beams)
         self.action_space = spaces.Discrete(len(self.commands))
         self.observation_space = spaces.Box(-1.0, 1.0, (n_beams + 3,), dtype=np.float32)
@@ -247,6 +244,8 @@ class NavWorld(gym.Env):
         # most at v; with x_icr = 0 it has no lateral speed).
         self._path_lengths = [abs(v) * self.dt for v, _ in self.commands]
         self._reach = self.radius + min(max(self._path_lengths), collision.shortcut_reach(self.map))
+        self.start = None if start is None else self._checked_start(start)   # uses _reach
+        self.goal = None if goal is None else self._checked_goal(goal)
         origin = np.zeros(3)
         self._displacements = [tuple(float(c) for c in self.motion(a)(origin, v, w, self.dt))
                                for a, (v, w) in enumerate(self.commands)]
@@ -264,7 +263,7 @@ class NavWorld(gym.Env):
             raise ValueError(f"NavWorld: start must be (x [m], y [m], θ [rad]), got {start!r}")
         # The clearance bound of step's shortcut certifies most starts in a lookup (d >= bound >=
         # radius: no collision); the exact test decides the rest.
-        certified = hasattr(self, "_reach") and collision.clearance_lower_bound(
+        certified = collision.clearance_lower_bound(
             self.map, float(pose[0]), float(pose[1]), self._reach) >= self.radius
         if not certified and collision.disk_collides(self.map, pose[:2], self.radius):
             raise ValueError(f"NavWorld: start {tuple(pose)} collides: a disk of radius {self.radius} m "
