@@ -209,7 +209,7 @@ class S0Config:
         8-step window holds the 4 pending commands of the delay block.
     """
 
-    steps: int = 60_000
+    steps: int = 50_000
     check_every: int = 5_000
     check_from: int = 15_000
     check_trips: int = 20
