@@ -208,6 +208,9 @@ def cell_clearance_bounds(grid_map: OccupancyMap, cap: float) -> tuple[np.ndarra
     return cached
 
 
+_BOUND_MARGIN = 1e-9  # [m] taken off each rectangle's distance bound in _DiskChecker (rounding)
+
+
 class _DiskChecker:
     """Scalar clearance queries for one map, exact below ``reach`` [m] (cached): the swept test's loop.
 
@@ -219,7 +222,9 @@ class _DiskChecker:
     kept as rectangles ``(x_lo, x_hi, y_lo, y_hi)``, and the clearance is the exact
     minimum over them (capped at ``w * resolution``, which rectangles further away
     cannot beat). A query is then a few multiplications in plain Python, much
-    cheaper than numpy calls on a handful of points.
+    cheaper than numpy calls on a handful of points. The rectangles are kept nearest
+    first, each with a lower bound of its distance from the cell, so a query stops at
+    the first one that cannot beat the best so far (the same minimum, bit for bit).
     """
 
     def __init__(self, grid_map: OccupancyMap, reach: float) -> None:
@@ -239,17 +244,24 @@ class _DiskChecker:
         self.cap = w * res
         n_j, n_i = bounds.shape
         near_j, near_i = np.nonzero((bounds < reach) & ~interior)
-        rects: list[list[tuple[float, float, float, float]]] = [[] for _ in near_j]
-        for dj in range(-w, w + 1):
-            for di in range(-w, w + 1):
-                jj, ii = near_j + dj, near_i + di
-                inside = (jj >= 0) & (jj < n_j) & (ii >= 0) & (ii < n_i)
-                hit = np.zeros(near_j.shape, bool)
-                hit[inside] = border[jj[inside], ii[inside]]
-                for k in np.flatnonzero(hit):
-                    x_lo = self.x0 + (int(ii[k]) - pad) * res
-                    y_lo = self.y0 + (int(jj[k]) - pad) * res
-                    rects[k].append((x_lo, x_lo + res, y_lo, y_lo + res))
+        rects: list[list[tuple[float, float, float, float, float]]] = [[] for _ in near_j]
+        # Nearest offsets first: a border cell (di, dj) cells away is at least
+        # g = res * hypot(max(|di| - 1, 0), max(|dj| - 1, 0)) from every point of the cell (the
+        # bound of cell_clearance_bounds), less a margin for the rounding of a point's cell.
+        # Each rectangle carries that bound, squared, so a query stops at the first one that
+        # cannot beat its best (a subset holding the minimiser: the same minimum, to the bit).
+        shifts = sorted((math.hypot(max(abs(di) - 1, 0), max(abs(dj) - 1, 0)), dj, di)
+                        for dj in range(-w, w + 1) for di in range(-w, w + 1))
+        for gap, dj, di in shifts:
+            bound = max(gap * res - _BOUND_MARGIN, 0.0)
+            jj, ii = near_j + dj, near_i + di
+            inside = (jj >= 0) & (jj < n_j) & (ii >= 0) & (ii < n_i)
+            hit = np.zeros(near_j.shape, bool)
+            hit[inside] = border[jj[inside], ii[inside]]
+            for k in np.flatnonzero(hit):
+                x_lo = self.x0 + (int(ii[k]) - pad) * res
+                y_lo = self.y0 + (int(jj[k]) - pad) * res
+                rects[k].append((bound * bound, x_lo, x_lo + res, y_lo, y_lo + res))
         self.near = {(int(j), int(i)): tuple(r) for j, i, r in zip(near_j, near_i, rects)}
 
     def clearance(self, x: float, y: float) -> float:
@@ -265,7 +277,9 @@ class _DiskChecker:
         if self.occupied[j, i]:
             return 0.0
         best = self.cap * self.cap
-        for x_lo, x_hi, y_lo, y_hi in self.near[j, i]:
+        for bound, x_lo, x_hi, y_lo, y_hi in self.near[j, i]:   # nearest first
+            if bound >= best:
+                break  # this rectangle and every later one are at least `best` away
             dx = x_lo - x if x < x_lo else (x - x_hi if x > x_hi else 0.0)
             dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
             squared = dx * dx + dy * dy

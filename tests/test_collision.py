@@ -107,6 +107,44 @@ def test_scalar_checker_agrees_with_vectorised_test(radius):
     assert np.all(clearance[~near] >= reach) and np.all(clearance <= exact + 1e-12)  # else a lower bound
 
 
+def _clearance_over_every_rectangle(checker, x, y):
+    """_DiskChecker.clearance without its early exit: the minimum over all of the cell's rectangles."""
+    i = math.floor((x - checker.x0) / checker.res) + checker.pad
+    j = math.floor((y - checker.y0) / checker.res) + checker.pad
+    bounds = checker.bounds
+    if not (0 <= j < bounds.shape[0] and 0 <= i < bounds.shape[1]):
+        return 0.0
+    if bounds[j, i] >= checker.reach:
+        return float(bounds[j, i])
+    if checker.occupied[j, i]:
+        return 0.0
+    best = checker.cap * checker.cap
+    for _, x_lo, x_hi, y_lo, y_hi in checker.near[j, i]:
+        dx = x_lo - x if x < x_lo else (x - x_hi if x > x_hi else 0.0)
+        dy = y_lo - y if y < y_lo else (y - y_hi if y > y_hi else 0.0)
+        best = min(best, dx * dx + dy * dy)
+    return math.sqrt(best)
+
+
+@pytest.mark.parametrize("reach", [0.03, 0.137, 0.32])
+def test_scalar_checker_early_exit_changes_no_bit(reach):
+    """The checker stops at the first rectangle whose distance bound cannot beat its best; every
+    query, on grid lines included, equals the minimum over all the rectangles to the bit."""
+    grid_map = random_map(8)
+    checker = _checker(grid_map, reach)
+    for rects in checker.near.values():   # nearest first, each bound a lower bound of its distance
+        assert [r[0] for r in rects] == sorted(r[0] for r in rects)
+    rng = np.random.default_rng(9)
+    x0, x1, y0, y1 = grid_map.extent
+    xs = rng.uniform(x0 - 0.05, x1 + 0.05, 4000)
+    ys = rng.uniform(y0 - 0.05, y1 + 0.05, 4000)
+    res = grid_map.resolution
+    xs[:800] = x0 + np.round((xs[:800] - x0) / res) * res        # on vertical grid lines
+    ys[400:1200] = y0 + np.round((ys[400:1200] - y0) / res) * res  # on horizontal ones (and corners)
+    for x, y in zip(xs.tolist(), ys.tolist()):
+        assert checker.clearance(x, y) == _clearance_over_every_rectangle(checker, x, y), (x, y)
+
+
 def test_cell_clearance_bounds_are_lower_bounds():
     grid_map = random_map(6)
     bounds, pad = cell_clearance_bounds(grid_map, 0.2)
