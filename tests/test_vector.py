@@ -57,6 +57,25 @@ def test_nav_and_hospital_vector_envs_equal_sync():
     run_both("rlnav_edu/HospitalLobby-v0", 3, 40)
 
 
+def test_autoreset_scans_join_the_batch(monkeypatch):
+    """After the first reset no world scans alone: a reset's scan is cast with the step's batch
+    (and the steps still equal SyncVectorEnv's, above), and no world is left deferring its scan."""
+    from rlnav_edu.lidar import Lidar
+
+    envs = gym.make_vec("rlnav_edu/Greenhouse-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    envs.reset(seed=0)
+    lone = []
+    original = Lidar.scan
+    monkeypatch.setattr(Lidar, "scan", lambda self, *a, **k: lone.append(1) or original(self, *a, **k))
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(60):
+        _, _, terminated, truncated, _ = envs.step(rng.integers(0, 5, 4))
+        ends += int(np.count_nonzero(terminated | truncated))
+    assert ends > 5 and lone == []
+    assert not any(world._defer_scan for world in envs.unwrapped.envs)
+
+
 def test_time_limit_is_gymnasiums_time_limit():
     """make_vec passes the registered limit; a smaller one truncates exactly where TimeLimit does."""
     _, _, ends = run_both("rlnav_edu/Nav-v0", 3, 60, seed=11, max_episode_steps=7)

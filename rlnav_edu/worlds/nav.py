@@ -253,6 +253,8 @@ class NavWorld(gym.Env):
         self.goal_xy = np.zeros(2)
         self.ranges = np.full(n_beams, float(self.lidar.max_range))
         self._given_beams: tuple[np.ndarray, np.ndarray] | None = None   # (ranges, their features)
+        # Set by NavVectorEnv around a reset whose scan it casts with its batch (see reset).
+        self._defer_scan = False
         self.steps = 0
         self.trail: list[tuple[float, float]] = []
 
@@ -354,13 +356,22 @@ class NavWorld(gym.Env):
         self.pose = np.array(start, dtype=float)
         self.goal_xy = np.array(goal, dtype=float)
         self.steps = 0
-        self.ranges = self._scan()
+        # NavVectorEnv casts this scan with its batch, after the reset: it then sets the ranges and
+        # rebuilds the observation (_first_observation); the info does not depend on the ranges.
+        self.ranges = self._scan() if not self._defer_scan else np.zeros(self.lidar.n_beams)
         self.trail = [(float(self.pose[0]), float(self.pose[1]))]
+        distance, error = self._goal_geometry()
+        return self._observation(distance, error), self._info(distance, False, False)
+
+    def _goal_geometry(self) -> tuple[float, float]:
+        """Distance [m] to the goal and heading error [rad] to it, from the current pose."""
         x, y, theta = self.pose.tolist()
         gx, gy = self.goal_xy.tolist()
-        error = wrap_angle_float(math.atan2(gy - y, gx - x) - theta)
-        distance = math.hypot(gx - x, gy - y)
-        return self._observation(distance, error), self._info(distance, False, False)
+        return math.hypot(gx - x, gy - y), wrap_angle_float(math.atan2(gy - y, gx - x) - theta)
+
+    def _first_observation(self) -> np.ndarray:
+        """The observation :meth:`reset` returns, from the current pose and ranges."""
+        return self._observation(*self._goal_geometry())
 
     def step(self, action):
         """Move (:meth:`_move`), scan (:meth:`_scan`), then score (:meth:`_outcome`).

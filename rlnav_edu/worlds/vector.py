@@ -13,6 +13,9 @@ same order and from the same generators, but casts the K scans of a step in one 
 2. the K scans are cast at once, each world's noise drawn from its own generator;
 3. every world scores its step (:meth:`~rlnav_edu.worlds.nav.NavWorld._outcome`).
 
+A world that autoresets in a step (below) draws its new start and goal first, and its
+first scan joins the same batch.
+
 So its observations, rewards, flags and infos are those of ``SyncVectorEnv`` over the
 same worlds, bit for bit (tested), with the same autoreset rule
 (:attr:`~gymnasium.vector.AutoresetMode.NEXT_STEP`: the step after an episode ends resets
@@ -143,11 +146,23 @@ class NavVectorEnv(VectorEnv):
         # Every action is checked before any world moves: a bad one leaves every world as it was.
         moved = np.flatnonzero(~self._autoreset).tolist()
         commands = [self.envs[i]._checked_action(actions[i]) for i in moved]
-        for i in np.flatnonzero(self._autoreset).tolist():
-            self._obs[i], infos[i] = self.envs[i].reset()
+        resetting = np.flatnonzero(self._autoreset).tolist()
+        for i in resetting:
+            # A reset's scan joins the batch below (its draws still follow the reset's own).
+            world = self.envs[i]
+            world._defer_scan = self._batched
+            try:
+                self._obs[i], infos[i] = world.reset()
+            finally:
+                world._defer_scan = False
             self._elapsed[i] = 0
         collided = [self.envs[i]._move(a) for i, a in zip(moved, commands, strict=True)]
-        self._scan(moved)
+        if self._batched and resetting:
+            self._scan(moved + resetting)
+            for i in resetting:
+                self._obs[i] = self.envs[i]._first_observation()
+        else:
+            self._scan(moved)
         limit = self.max_episode_steps
         for i, a, hit in zip(moved, commands, collided, strict=True):
             outcome = self.envs[i]._outcome(a, hit)
