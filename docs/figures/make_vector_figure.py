@@ -3,7 +3,7 @@ number of worlds stepped together, for NavVectorEnv, gymnasium's SyncVectorEnv a
 
 Every curve drives the benchmark's local-goal follower (tests/benchmarks/test_bench_greenhouse.py)
 to a fixed goal, ``STEPS`` environment steps per run, the fastest of ``REPEATS`` interleaved rounds,
-one core.
+one core; a lone ``Nav-v0`` (24 beams, the benchmark's random commands) runs in the same rounds.
 Run from the repository root on an idle machine: ``python docs/figures/make_vector_figure.py``
 (about three minutes); it prints the table that docs/vector.md quotes.
 """
@@ -20,12 +20,14 @@ import matplotlib
 matplotlib.use("Agg")
 import gymnasium as gym
 import matplotlib.pyplot as plt
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 import rlnav_edu  # noqa: F401  (registers the environments)
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
+from tests.benchmarks.rollout import replay  # noqa: E402
 from tests.benchmarks.test_bench_greenhouse import follow_local_goal, follow_local_goal_vector  # noqa: E402
 
 OUT = Path(__file__).with_name("vector_throughput.png")
@@ -43,7 +45,9 @@ def _timed(run) -> float:
 
 def main(out: Path = OUT) -> None:
     lone = gym.make("rlnav_edu/Greenhouse-v0", goal=GOAL)
-    runs = {"lone": lambda n: follow_local_goal(lone, n)}
+    nav = gym.make("rlnav_edu/Nav-v0")
+    nav_actions = np.random.default_rng(0).integers(0, 5, STEPS).tolist()
+    runs = {"lone": lambda n: follow_local_goal(lone, n), "nav": lambda n: replay(nav, nav_actions[:n])}
     for k in WORLDS:
         for label, mode in (("NavVectorEnv", "vector_entry_point"), ("SyncVectorEnv", "sync")):
             env = gym.make_vec("rlnav_edu/Greenhouse-v0", num_envs=k, vectorization_mode=mode, goal=GOAL)
@@ -59,7 +63,8 @@ def main(out: Path = OUT) -> None:
     lone_rate = STEPS / fastest["lone"]
     rates = {label: [STEPS / fastest[label, k] for k in WORLDS]
              for label in ("NavVectorEnv", "SyncVectorEnv")}
-    print(f"lone Greenhouse-v0: {lone_rate:,.0f} steps/s")
+    nav_rate = STEPS / fastest["nav"]
+    print(f"lone Greenhouse-v0: {lone_rate:,.0f} steps/s; lone Nav-v0 (24 beams): {nav_rate:,.0f} steps/s")
     print("worlds | NavVectorEnv | SyncVectorEnv | NavVectorEnv / lone")
     for i, k in enumerate(WORLDS):
         print(f"{k:6d} | {rates['NavVectorEnv'][i]:12,.0f} | {rates['SyncVectorEnv'][i]:13,.0f} | "
@@ -69,6 +74,8 @@ def main(out: Path = OUT) -> None:
     ax.plot(WORLDS, rates["NavVectorEnv"], "o-", label="NavVectorEnv (one batched cast per step)")
     ax.plot(WORLDS, rates["SyncVectorEnv"], "s--", label="gymnasium SyncVectorEnv")
     ax.axhline(lone_rate, color="grey", lw=1, label=f"one Greenhouse-v0 ({lone_rate:,.0f} steps/s)")
+    ax.axhline(nav_rate, color="tab:green", lw=1, ls="-.",
+               label=f"one Nav-v0, 24 beams ({nav_rate:,.0f} steps/s)")
     ax.axhline(10_000, color="tab:red", lw=1, ls=":", label="issue 11's target, 10,000 steps/s")
     ax.set_xscale("log", base=2)
     ax.set_xticks(WORLDS, [str(k) for k in WORLDS])

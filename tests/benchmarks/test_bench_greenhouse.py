@@ -24,7 +24,7 @@ import rlnav_edu  # noqa: F401  (registers the environments)
 from tests.benchmarks.rollout import replay
 
 N_STEPS = 5_000
-VECTOR_ENVS = 32
+VECTOR_ENVS = 64
 
 
 def follow_local_goal(env: gym.Env, n_steps: int) -> int:
