@@ -418,12 +418,9 @@ class NavWorld(gym.Env):
 
     def _outcome(self, a: int, collided: bool):
         """``(obs, reward, terminated, truncated, info)`` of the step just moved and scanned."""
-        x, y, theta = self.pose.tolist()
         if self.render_mode is not None:
-            self.trail.append((x, y))
-        gx, gy = self.goal_xy.tolist()
-        distance = math.hypot(gx - x, gy - y)
-        error = wrap_angle_float(math.atan2(gy - y, gx - x) - theta)
+            self.trail.append((float(self.pose[0]), float(self.pose[1])))
+        distance, error = self._goal_geometry()
         success = (not collided) and distance <= self.goal_tolerance
         config = self.reward_config
         if collided:

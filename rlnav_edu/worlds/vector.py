@@ -147,22 +147,19 @@ class NavVectorEnv(VectorEnv):
         moved = np.flatnonzero(~self._autoreset).tolist()
         commands = [self.envs[i]._checked_action(actions[i]) for i in moved]
         resetting = np.flatnonzero(self._autoreset).tolist()
+        deferred = resetting if self._batched else []   # resets whose scan joins the batch below
         for i in resetting:
-            # A reset's scan joins the batch below (its draws still follow the reset's own).
             world = self.envs[i]
-            world._defer_scan = self._batched
+            world._defer_scan = self._batched            # its draws still follow the reset's own
             try:
                 self._obs[i], infos[i] = world.reset()
             finally:
                 world._defer_scan = False
             self._elapsed[i] = 0
         collided = [self.envs[i]._move(a) for i, a in zip(moved, commands, strict=True)]
-        if self._batched and resetting:
-            self._scan(moved + resetting)
-            for i in resetting:
-                self._obs[i] = self.envs[i]._first_observation()
-        else:
-            self._scan(moved)
+        self._scan(moved + deferred)
+        for i in deferred:
+            self._obs[i] = self.envs[i]._first_observation()
         limit = self.max_episode_steps
         for i, a, hit in zip(moved, commands, collided, strict=True):
             outcome = self.envs[i]._outcome(a, hit)
