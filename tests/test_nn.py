@@ -316,6 +316,36 @@ def test_clip_grad_norm_and_step_lr():
     assert rates[498] == 1.0 and rates[499] == 0.5 and rates[999] == 0.25
 
 
+@pytest.mark.parametrize("make", [lambda ps: Adam(ps, lr=1e-2), lambda ps: RMSProp(ps, lr=1e-2)])
+def test_blocked_optimizer_step_is_the_whole_array_step_bit_for_bit(make, monkeypatch):
+    """Walking a parameter in cache-sized blocks changes no bit: small blocks, a ragged last block,
+    a Fortran-ordered parameter (stepped whole) and a small one, against one block per array."""
+    from rlnav_edu.nn import optim
+
+    rng = np.random.default_rng(0)
+    shapes = [(70, 53), (4, 5)]
+    start = [rng.standard_normal(shape).astype(np.float32) for shape in shapes]
+    start.append(np.asfortranarray(rng.standard_normal((40, 30)).astype(np.float32)))
+    grads = [[rng.standard_normal(p.shape).astype(np.float32) for p in start] for _ in range(6)]
+
+    def run(block):
+        monkeypatch.setattr(optim, "BLOCK", block)
+        params = [p.copy(order="K") for p in start]
+        opt = make(params)
+        for g in grads:
+            opt.step([x.copy(order="K") for x in g])
+        return params, opt.state_arrays()
+
+    blocked, whole = run(1000), run(10**9)
+    for a, b in zip(blocked[0], whole[0], strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(blocked[0][0], start[0])  # the steps did move the parameters
+    for key in whole[1]:
+        np.testing.assert_array_equal(blocked[1][key], whole[1][key])
+    monkeypatch.setattr(optim, "BLOCK", 1000)
+    assert [len(b[0]) for b in optim._blocks(np.zeros(2500), np.zeros(2500))] == [1000, 1000, 500]
+
+
 def test_optimizer_state_round_trip_and_errors():
     theta = np.ones(3)
     opt = Adam([theta])

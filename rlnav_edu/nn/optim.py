@@ -14,6 +14,13 @@ subnormal numbers (< 1.2e-38), on which every CPU operation is several times
 slower; numpy cannot switch on flush-to-zero. So :class:`Adam` and
 :class:`RMSProp` zero moment entries below ``1e-30`` every ``flush_every`` steps
 (a change far below float32 resolution of anything that matters).
+
+Speed: a step is a dozen elementwise passes over every parameter, so on a large
+flat array (S1's network: 2.76 M floats, 11 MB) each pass would stream the array
+through memory again. :class:`Adam` and :class:`RMSProp` instead walk it in
+blocks of ``BLOCK`` elements (1 MB of float32) that stay in cache across the
+passes: the same operations on the same elements in the same order, so the same
+bits, in about 0.75x the time (``docs/nn.md``, "Speed").
 """
 
 from __future__ import annotations
@@ -25,6 +32,22 @@ import numpy as np
 __all__ = ["SGD", "Adam", "Optimizer", "RMSProp", "StepLR", "clip_grad_norm", "flush_subnormals"]
 
 SUBNORMAL_THRESHOLD = 1e-30
+BLOCK = 1 << 18  # elements per block of an optimiser step (1 MB of float32: cache-sized, few numpy calls)
+
+
+def _blocks(*arrays: np.ndarray):
+    """Yield tuples of views that together cover ``arrays`` (all of one size), ``BLOCK`` elements each.
+
+    Arrays of at most ``BLOCK`` elements, or any that is not C-contiguous (whose
+    flat view would be a copy), come back whole, as one block.
+    """
+    size = arrays[0].size
+    if size <= BLOCK or not all(a.flags.c_contiguous for a in arrays):
+        yield arrays
+        return
+    flats = [a.reshape(-1) for a in arrays]
+    for start in range(0, size, BLOCK):
+        yield tuple(flat[start : start + BLOCK] for flat in flats)
 
 
 def flush_subnormals(array: np.ndarray, threshold: float = SUBNORMAL_THRESHOLD) -> None:
@@ -129,14 +152,15 @@ class RMSProp(Optimizer):
     def step(self, grads) -> None:
         grads = self._check(grads)
         self.t += 1
-        for p, g, v in zip(self.params, grads, self.square_avg):
-            v *= self.alpha
-            v += (1.0 - self.alpha) * (g * g)
-            denominator = np.sqrt(v)
-            denominator += self.eps
-            p -= self.lr * (g / denominator)
+        for param, grad, square_avg in zip(self.params, grads, self.square_avg):
+            for p, g, v in _blocks(param, grad, square_avg):
+                v *= self.alpha
+                v += (1.0 - self.alpha) * (g * g)
+                denominator = np.sqrt(v)
+                denominator += self.eps
+                p -= self.lr * (g / denominator)
             if self.flush_every and self.t % self.flush_every == 0:
-                flush_subnormals(v)
+                flush_subnormals(square_avg)
 
     def state_arrays(self):
         return {f"square_avg_{i}": v for i, v in enumerate(self.square_avg)}
@@ -181,23 +205,24 @@ class Adam(Optimizer):
         step_size = self.lr / (1.0 - beta1**self.t)
         bias_correction2_sqrt = math.sqrt(1.0 - beta2**self.t)
         flush = self.flush_every and self.t % self.flush_every == 0
-        for p, g, m, v, tmp in zip(self.params, grads, self.exp_avg, self.exp_avg_sq, self._scratch):
-            np.subtract(g, m, out=tmp)  # m <- m + (1 - beta1)(g - m)   (torch's lerp)
-            tmp *= 1.0 - beta1
-            m += tmp
-            v *= beta2  # v <- beta2 v + (1 - beta2) g^2
-            np.multiply(g, g, out=tmp)
-            tmp *= 1.0 - beta2
-            v += tmp
-            np.sqrt(v, out=tmp)  # denominator sqrt(v) / sqrt(1 - beta2^t) + eps
-            tmp /= bias_correction2_sqrt
-            tmp += self.eps
-            np.divide(m, tmp, out=tmp)
-            tmp *= step_size
-            p -= tmp
+        for state in zip(self.params, grads, self.exp_avg, self.exp_avg_sq, self._scratch):
+            for p, g, m, v, tmp in _blocks(*state):
+                np.subtract(g, m, out=tmp)  # m <- m + (1 - beta1)(g - m)   (torch's lerp)
+                tmp *= 1.0 - beta1
+                m += tmp
+                v *= beta2  # v <- beta2 v + (1 - beta2) g^2
+                np.multiply(g, g, out=tmp)
+                tmp *= 1.0 - beta2
+                v += tmp
+                np.sqrt(v, out=tmp)  # denominator sqrt(v) / sqrt(1 - beta2^t) + eps
+                tmp /= bias_correction2_sqrt
+                tmp += self.eps
+                np.divide(m, tmp, out=tmp)
+                tmp *= step_size
+                p -= tmp
             if flush:
-                flush_subnormals(m)
-                flush_subnormals(v)
+                flush_subnormals(state[2])
+                flush_subnormals(state[3])
 
     def state_arrays(self):
         arrays = {f"exp_avg_{i}": m for i, m in enumerate(self.exp_avg)}
