@@ -22,6 +22,7 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from rlnav_edu.agents.dqn import DQN  # noqa: E402
+from tests.benchmarks.rollout import interleaved_ratio  # noqa: E402
 
 try:  # single-threaded BLAS for numpy, as torch.set_num_threads(1) for torch
     from threadpoolctl import threadpool_limits
@@ -101,20 +102,6 @@ def _torch_batch(batch):
         "next_obs": torch.as_tensor(batch["next_obs"]),
         "terminated": torch.as_tensor(batch["terminated"].astype(np.float32)),
     }
-
-
-def interleaved_ratio(ours, theirs, calls=200, blocks=15):
-    """Median per-call time of ``theirs`` / ``ours``, timing alternating blocks of ``calls`` calls."""
-    ours(), theirs()
-    times = {"ours": [], "theirs": []}
-    for _ in range(blocks):
-        for name, fn in (("ours", ours), ("theirs", theirs)):
-            start = time.perf_counter()
-            for _ in range(calls):
-                fn()
-            times[name].append((time.perf_counter() - start) / calls)
-    ours_s, theirs_s = float(np.median(times["ours"])), float(np.median(times["theirs"]))
-    return theirs_s / ours_s, ours_s, theirs_s
 
 
 def _report(benchmark, label, ours, theirs, **kwargs):

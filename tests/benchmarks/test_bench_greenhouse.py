@@ -10,8 +10,11 @@ new goal (one distance field and local-goal table) is timed on its own. The same
 drives ``VECTOR_ENVS`` greenhouses at once through ``gymnasium.make_vec(...,
 vectorization_mode="vector_entry_point")`` (:class:`~rlnav_edu.worlds.vector.NavVectorEnv`:
 one batched LiDAR cast per step), ``N_STEPS`` environment steps in all. Measure with
-``python -m pytest tests/benchmarks/test_bench_greenhouse.py --benchmark-enable``;
-steps/s = ``N_STEPS / mean`` for each (environment steps for the vector env).
+``python -m pytest tests/benchmarks/test_bench_greenhouse.py --benchmark-enable -s``;
+steps/s = ``N_STEPS / mean`` for each (environment steps for the vector env). With benchmarks
+enabled the vector test also times the ``VECTOR_ENVS`` greenhouses and ``Nav-v0``'s random steps in
+alternating rounds (``INTERLEAVED_ROUNDS`` each, so a drift of the host's speed hits both alike),
+prints both medians in steps/s and their ratio, and stores them in ``extra_info``.
 """
 
 from __future__ import annotations
@@ -21,10 +24,11 @@ import numpy as np
 import pytest
 
 import rlnav_edu  # noqa: F401  (registers the environments)
-from tests.benchmarks.rollout import replay
+from tests.benchmarks.rollout import interleaved_ratio, replay
 
 N_STEPS = 5_000
 VECTOR_ENVS = 64
+INTERLEAVED_ROUNDS = 7
 
 
 def follow_local_goal(env: gym.Env, n_steps: int) -> int:
@@ -84,6 +88,16 @@ def test_bench_greenhouse_v0_vector_local_goal_follower(benchmark):
     env = gym.make_vec("rlnav_edu/Greenhouse-v0", num_envs=VECTOR_ENVS,
                        vectorization_mode="vector_entry_point", goal=(0.75, 3.0))
     assert benchmark(follow_local_goal_vector, env, N_STEPS) > 0
+    if benchmark.disabled:
+        return
+    nav, actions = gym.make("rlnav_edu/Nav-v0"), np.random.default_rng(0).integers(0, 5, N_STEPS).tolist()
+    ratio, ours_s, nav_s = interleaved_ratio(lambda: follow_local_goal_vector(env, N_STEPS),
+                                             lambda: replay(nav, actions), calls=1, blocks=INTERLEAVED_ROUNDS)
+    rates = {"steps_per_s": N_STEPS / ours_s, "nav_v0_steps_per_s": N_STEPS / nav_s}
+    benchmark.extra_info.update(rates, interleaved_ratio=ratio)
+    print(f"\n[{VECTOR_ENVS} vector greenhouses, 104 beams, vs one Nav-v0, 24 beams; medians of "
+          f"{INTERLEAVED_ROUNDS} alternating rounds] {rates['steps_per_s']:,.0f} against "
+          f"{rates['nav_v0_steps_per_s']:,.0f} environment steps/s: {ratio:.2f}x")
 
 
 def test_vector_follower_is_the_single_follower():
