@@ -58,15 +58,17 @@ def test_nav_and_hospital_vector_envs_equal_sync():
 
 
 def test_autoreset_scans_join_the_batch(monkeypatch):
-    """After the first reset no world scans alone: a reset's scan is cast with the step's batch
-    (and the steps still equal SyncVectorEnv's, above), and no world is left deferring its scan."""
+    """No world scans alone: reset() casts the first scans in one batch, an autoreset's scan is
+    cast with the step's batch (and both still equal SyncVectorEnv's, above), and no world is
+    left deferring its scan."""
     from rlnav_edu.lidar import Lidar
 
     envs = gym.make_vec("rlnav_edu/Greenhouse-v0", num_envs=4, vectorization_mode="vector_entry_point")
-    envs.reset(seed=0)
     lone = []
     original = Lidar.scan
     monkeypatch.setattr(Lidar, "scan", lambda self, *a, **k: lone.append(1) or original(self, *a, **k))
+    obs, _ = envs.reset(seed=0)
+    assert lone == [] and np.all(obs[:, 3:] > -1.0)   # real ranges, not the deferred placeholder
     rng = np.random.default_rng(0)
     ends = 0
     for _ in range(60):
@@ -74,6 +76,22 @@ def test_autoreset_scans_join_the_batch(monkeypatch):
         ends += int(np.count_nonzero(terminated | truncated))
     assert ends > 5 and lone == []
     assert not any(world._defer_scan for world in envs.unwrapped.envs)
+
+
+def test_a_failed_reset_still_scans_the_worlds_it_reset(monkeypatch):
+    """If world 2's reset raises, worlds 0 and 1 (already reset, their scans deferred) are scanned
+    anyway: their ranges are a lone scan's, and none is left deferring."""
+    envs = NavVectorEnv(Greenhouse, 3, goal=(0.75, 3.0))
+    world = envs.envs[2]
+    monkeypatch.setattr(world, "reset", lambda **kwargs: (_ for _ in ()).throw(RuntimeError("boom")))
+    with pytest.raises(RuntimeError, match="boom"):
+        envs.reset(seed=5)
+    for i, world in enumerate(envs.envs[:2]):
+        lone = Greenhouse(goal=(0.75, 3.0))
+        lone.reset(seed=5 + i)                         # world i's seed; its scan cast alone
+        np.testing.assert_array_equal(world.ranges, lone.ranges)
+        np.testing.assert_array_equal(envs._obs[i], lone._first_observation())
+        assert not world._defer_scan
 
 
 def test_time_limit_is_gymnasiums_time_limit():

@@ -14,7 +14,8 @@ same order and from the same generators, but casts the K scans of a step in one 
 3. every world scores its step (:meth:`~rlnav_edu.worlds.nav.NavWorld._outcome`).
 
 A world that autoresets in a step (below) draws its new start and goal first, and its
-first scan joins the same batch.
+first scan joins the same batch; :meth:`~NavVectorEnv.reset` casts the first scans of the
+worlds it resets in one batch too.
 
 So its observations, rewards, flags and infos are those of ``SyncVectorEnv`` over the
 same worlds, bit for bit (tested), with the same autoreset rule
@@ -124,10 +125,13 @@ class NavVectorEnv(VectorEnv):
         elif self._needs_reset and not mask.all():
             raise ResetNeeded("NavVectorEnv: reset every world once before a masked reset")
         infos: list[dict | None] = [None] * self.num_envs
-        for i in np.flatnonzero(mask).tolist():
-            self._obs[i], infos[i] = self.envs[i].reset(seed=seeds[i], options=options or None)
-            self._elapsed[i] = 0
-            self._autoreset[i] = False
+        done: list[int] = []
+        try:
+            self._reset_deferred(np.flatnonzero(mask).tolist(), seeds, options or None, infos, done)
+        finally:  # even if a reset failed, the worlds already reset get their scans
+            if self._batched:
+                self._scan(done)
+                self._first_observations(done)
         self._needs_reset = False
         return np.stack(self._obs), self._stack_infos(infos)
 
@@ -146,20 +150,12 @@ class NavVectorEnv(VectorEnv):
         # Every action is checked before any world moves: a bad one leaves every world as it was.
         moved = np.flatnonzero(~self._autoreset).tolist()
         commands = [self.envs[i]._checked_action(actions[i]) for i in moved]
-        resetting = np.flatnonzero(self._autoreset).tolist()
+        resetting: list[int] = []
+        self._reset_deferred(np.flatnonzero(self._autoreset).tolist(), None, None, infos, resetting)
         deferred = resetting if self._batched else []   # resets whose scan joins the batch below
-        for i in resetting:
-            world = self.envs[i]
-            world._defer_scan = self._batched            # its draws still follow the reset's own
-            try:
-                self._obs[i], infos[i] = world.reset()
-            finally:
-                world._defer_scan = False
-            self._elapsed[i] = 0
         collided = [self.envs[i]._move(a) for i, a in zip(moved, commands, strict=True)]
         self._scan(moved + deferred)
-        for i in deferred:
-            self._obs[i] = self.envs[i]._first_observation()
+        self._first_observations(deferred)
         limit = self.max_episode_steps
         for i, a, hit in zip(moved, commands, collided, strict=True):
             outcome = self.envs[i]._outcome(a, hit)
@@ -179,6 +175,32 @@ class NavVectorEnv(VectorEnv):
             env.close()
 
     # ------------------------------------------------------------ pieces
+    def _reset_deferred(self, indices: list[int], seeds: list | None, options: dict | None,
+                        infos: list[dict | None], done: list[int]) -> None:
+        """Reset the worlds in ``indices`` (seed ``seeds[i]``), their scans deferred to the next batch.
+
+        Each world draws its start and goal from its own generator as a lone reset does, then
+        leaves its scan for :meth:`_scan` (nothing in a reset's info depends on the ranges);
+        :meth:`_first_observations` rebuilds its observation once the batch has set its ranges.
+        Worlds that scan alone (``not self._batched``) scan in their reset as usual. Appends
+        each world reset to ``done``, so a caller knows which were, should one fail.
+        """
+        for i in indices:
+            world, seed = self.envs[i], None if seeds is None else seeds[i]
+            world._defer_scan = self._batched
+            try:
+                self._obs[i], infos[i] = world.reset(seed=seed, options=options)
+            finally:
+                world._defer_scan = False
+            self._elapsed[i] = 0
+            self._autoreset[i] = False
+            done.append(i)
+
+    def _first_observations(self, indices: list[int]) -> None:
+        """The first observations of the worlds reset in :meth:`_reset_deferred`, from their batched scans."""
+        for i in indices:
+            self._obs[i] = self.envs[i]._first_observation()
+
     def _scan(self, moved: list[int]) -> None:
         """Set ``ranges`` of the worlds in ``moved``: one :meth:`Lidar.scan_many` per shared map."""
         if not self._batched:
