@@ -205,8 +205,10 @@ class Adam(Optimizer):
         step_size = self.lr / (1.0 - beta1**self.t)
         bias_correction2_sqrt = math.sqrt(1.0 - beta2**self.t)
         flush = self.flush_every and self.t % self.flush_every == 0
-        for state in zip(self.params, grads, self.exp_avg, self.exp_avg_sq, self._scratch):
-            for p, g, m, v, tmp in _blocks(*state):
+        for param, grad, exp_avg, exp_avg_sq, scratch in zip(
+            self.params, grads, self.exp_avg, self.exp_avg_sq, self._scratch
+        ):
+            for p, g, m, v, tmp in _blocks(param, grad, exp_avg, exp_avg_sq, scratch):
                 np.subtract(g, m, out=tmp)  # m <- m + (1 - beta1)(g - m)   (torch's lerp)
                 tmp *= 1.0 - beta1
                 m += tmp
@@ -221,8 +223,8 @@ class Adam(Optimizer):
                 tmp *= step_size
                 p -= tmp
             if flush:
-                flush_subnormals(state[2])
-                flush_subnormals(state[3])
+                flush_subnormals(exp_avg)
+                flush_subnormals(exp_avg_sq)
 
     def state_arrays(self):
         arrays = {f"exp_avg_{i}": m for i, m in enumerate(self.exp_avg)}

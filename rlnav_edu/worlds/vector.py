@@ -150,8 +150,8 @@ class NavVectorEnv(VectorEnv):
         # Every action is checked before any world moves: a bad one leaves every world as it was.
         moved = np.flatnonzero(~self._autoreset).tolist()
         commands = [self.envs[i]._checked_action(actions[i]) for i in moved]
-        resetting: list[int] = []
-        self._reset_deferred(np.flatnonzero(self._autoreset).tolist(), None, None, infos, resetting)
+        resetting = np.flatnonzero(self._autoreset).tolist()
+        self._reset_deferred(resetting, None, None, infos)
         deferred = resetting if self._batched else []   # resets whose scan joins the batch below
         collided = [self.envs[i]._move(a) for i, a in zip(moved, commands, strict=True)]
         self._scan(moved + deferred)
@@ -176,14 +176,14 @@ class NavVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------ pieces
     def _reset_deferred(self, indices: list[int], seeds: list | None, options: dict | None,
-                        infos: list[dict | None], done: list[int]) -> None:
+                        infos: list[dict | None], done: list[int] | None = None) -> None:
         """Reset the worlds in ``indices`` (seed ``seeds[i]``), their scans deferred to the next batch.
 
         Each world draws its start and goal from its own generator as a lone reset does, then
         leaves its scan for :meth:`_scan` (nothing in a reset's info depends on the ranges);
         :meth:`_first_observations` rebuilds its observation once the batch has set its ranges.
         Worlds that scan alone (``not self._batched``) scan in their reset as usual. Appends
-        each world reset to ``done``, so a caller knows which were, should one fail.
+        each world reset to ``done`` (if given), so a caller knows which were, should one fail.
         """
         for i in indices:
             world, seed = self.envs[i], None if seeds is None else seeds[i]
@@ -194,7 +194,8 @@ class NavVectorEnv(VectorEnv):
                 world._defer_scan = False
             self._elapsed[i] = 0
             self._autoreset[i] = False
-            done.append(i)
+            if done is not None:
+                done.append(i)
 
     def _first_observations(self, indices: list[int]) -> None:
         """The first observations of the worlds reset in :meth:`_reset_deferred`, from their batched scans."""
