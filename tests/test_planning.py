@@ -17,9 +17,14 @@ from rlnav_edu.maps import OccupancyMap, load_map, parse_ascii_map
 from rlnav_edu.planning import (
     astar,
     bellman_backup,
+    blocked_cells,
     descent_steps,
+    distance_counts,
     distance_field,
+    distance_field_reference,
+    field_from_counts,
     field_path,
+    free_moves,
     greedy_policy,
     policy_evaluation,
     policy_iteration,
@@ -328,6 +333,7 @@ def test_distance_field_equals_astar_bit_for_bit_on_random_maps(data, n_rows, n_
     field = distance_field(grid, goal, connectivity)
     assert field.shape == grid.shape and field.dtype == np.float64
     assert np.all(np.isinf(field[occupied]))
+    np.testing.assert_array_equal(field, distance_field_reference(grid, goal, connectivity))
     for cell in free_cells:
         result = astar(grid, cell, goal, connectivity=connectivity)
         if result is None:
@@ -367,6 +373,75 @@ def test_distance_field_inflated_equals_astar_on_the_inflated_lab():
         cell = tuple(int(v) for v in free_cells[index])
         result = astar(inflated, cell, goal, connectivity=8)
         assert (math.isinf(field[cell]) if result is None else field[cell] == result[1])
+
+
+def test_the_fast_field_is_its_readable_twin_on_the_greenhouse_and_the_hospital():
+    """scipy's Dijkstra with the scaled diagonal weight gives the heap Dijkstra's field bit for bit."""
+    rng = np.random.default_rng(5)
+    for env_id in ("rlnav_edu/Greenhouse-v0", "rlnav_edu/HospitalLobby-v0"):
+        env = gym.make(env_id).unwrapped
+        free_cells = np.flatnonzero(~blocked_cells(env.map, env.plan_radius).reshape(-1))
+        for goal in rng.choice(free_cells, 4, replace=False):
+            goal = divmod(int(goal), env.map.n_cols)
+            fast = distance_field(env.map, goal, 8, inflate=env.plan_radius)
+            twin = distance_field_reference(env.map, goal, 8, inflate=env.plan_radius)
+            np.testing.assert_array_equal(fast, twin)
+
+
+def test_distance_counts_are_the_moves_of_the_field():
+    grid = parse_ascii_map(".....\n.#...\n.....\n")
+    cells, n_straight, n_diagonal = distance_counts(grid, (0, 0), 8)
+    assert cells.tolist() == sorted(set(range(15)) - {6})  # every free cell, ascending
+    counts = zip(n_straight.tolist(), n_diagonal.tolist(), strict=True)
+    by_cell = dict(zip(cells.tolist(), counts, strict=True))
+    assert by_cell[0] == (0, 0) and by_cell[4] == (4, 0)
+    assert by_cell[14] == (2, 2)  # (2, 4): right along the top, two diagonals down past the wall's corner
+    field = field_from_counts(grid, cells, n_straight, n_diagonal)
+    np.testing.assert_array_equal(field, distance_field(grid, (0, 0)))
+    # an unreachable cell is left out of the counts and is inf in the field
+    walled = parse_ascii_map("..#.\n..#.\n")
+    cells, _, _ = distance_counts(walled, (0, 0), 8)
+    assert cells.tolist() == [0, 1, 4, 5]
+    assert math.isinf(distance_field(walled, (0, 0))[0, 3])
+
+
+def test_a_map_too_large_for_the_scaled_weight_falls_back_on_the_reference(monkeypatch):
+    from rlnav_edu.planning import fields
+
+    grid = load_map("four-rooms")
+    goal = tuple(int(v) for v in np.argwhere(~grid.occupied)[10])
+    fast = distance_field(grid, goal, 8)
+    monkeypatch.setattr(fields, "_MAX_FAST_CELLS", 3)
+    np.testing.assert_array_equal(distance_field(grid, goal, 8), fast)
+    cells, n_straight, n_diagonal = distance_counts(grid, goal, 8)
+    np.testing.assert_array_equal(field_from_counts(grid, cells, n_straight, n_diagonal), fast)
+
+
+def test_the_scaled_diagonal_weight_ranks_paths_as_sqrt_2():
+    """The bound behind the fast field: M / 2**31 is within 2**-31 of sqrt(2), M is odd and invertible
+    modulo 2**31, and below _MAX_FAST_CELLS cells the weight's error cannot reorder two paths."""
+    from rlnav_edu.planning import fields
+
+    assert fields._M % 2 == 1 and fields._M * fields._M_INVERSE % 2**31 == 1
+    assert abs(fields._DIAGONAL_WEIGHT - math.sqrt(2)) < 2**-31
+    n = fields._MAX_FAST_CELLS
+    assert n * abs(fields._DIAGONAL_WEIGHT - math.sqrt(2)) < 1 / ((1 + math.sqrt(2)) * n)
+    assert n == 29_824  # the number the docstring quotes
+
+
+def test_free_moves_are_the_moves_of_astar():
+    grid = parse_ascii_map("...\n.#.\n...\n")
+    source, target, diagonal = free_moves(grid, 8)
+    moves = list(zip(source.tolist(), target.tolist(), diagonal.tolist(), strict=True))
+    assert [(t, d) for s, t, d in moves if s == 0] == [(1, False), (3, False)]  # the diagonal to 4 is blocked
+    # right before left, and no diagonal: each one would cut the wall's corner
+    assert [(t, d) for s, t, d in moves if s == 1] == [(2, False), (0, False)]
+    assert sorted(source.tolist()) == source.tolist() and 4 not in source and 4 not in target
+    four = free_moves(grid, 4)
+    assert not four[2].any() and len(four[0]) == 16
+    assert not source.flags.writeable
+    with pytest.raises(ValueError, match="connectivity=6"):
+        free_moves(grid, 6)
 
 
 def test_distance_field_errors_are_explained():

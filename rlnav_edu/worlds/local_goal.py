@@ -12,6 +12,7 @@ footprint and a margin). :func:`local_goal_table` computes it for every cell at 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import OrderedDict
 from typing import Any
@@ -21,16 +22,19 @@ import numpy as np
 from rlnav_edu import collision
 from rlnav_edu.kinematics import wrap_angle_float
 from rlnav_edu.maps import OccupancyMap, load_map
-from rlnav_edu.planning import blocked_cells, descent_steps, distance_field
+from rlnav_edu.planning import blocked_cells, descent_steps, distance_counts, field_from_counts, free_moves
 from rlnav_edu.worlds._checks import non_negative, positive
 from rlnav_edu.worlds.nav import NavWorld
 
-__all__ = ["GOAL_TABLES_PER_MAP", "GoalTables", "LocalGoalWorld", "clearance_table", "draw_local_goal",
-           "goal_tables", "local_goal_table", "shared_map", "snap_table"]
+__all__ = ["FIELD_STORE_BYTES", "GOAL_TABLES_PER_MAP", "GoalTables", "LocalGoalWorld", "clearance_table",
+           "descent_moves", "draw_local_goal", "goal_tables", "local_goal_table", "shared_map", "snap_table"]
 
 #: How many goal cells' :class:`GoalTables` a map keeps per (inflation, look-ahead), least recently
-#: used dropped first: about 0.3 MB each on the greenhouse's 124 x 134 cells.
+#: used dropped first: about 0.15 MB each on the greenhouse's 124 x 134 cells.
 GOAL_TABLES_PER_MAP = 128
+#: How many bytes of packed distance fields (:func:`goal_tables`) a map keeps per inflation: 64 MiB,
+#: every goal cell of the greenhouse (2 bytes per free cell and goal).
+FIELD_STORE_BYTES = 64 * 2**20
 
 
 def draw_local_goal(frame: np.ndarray, grid_map: OccupancyMap, local_goal) -> np.ndarray:
@@ -161,8 +165,47 @@ def shared_map(map: OccupancyMap | str) -> OccupancyMap:
     return shared
 
 
+class _Descent:
+    """What a walk down any field of one map needs (:func:`descent_moves`): every cell's moves
+    ``((neighbour, length [m]), ...)`` in :func:`~rlnav_edu.planning.descent_steps`' order, the
+    tie-break score of every cell (:func:`clearance_table`), the look-ahead [m] and the walk's
+    bound on its steps (``ceil(look_ahead / resolution) + 1``, :func:`local_goal_table`'s)."""
+
+    __slots__ = ("look_ahead", "moves", "passes", "prefer", "resolution")
+
+    def __init__(self, moves: list, prefer: list, resolution: float, look_ahead: float) -> None:
+        self.moves, self.prefer = moves, prefer
+        self.resolution, self.look_ahead = resolution, look_ahead
+        self.passes = math.ceil(look_ahead / resolution) + 1
+
+
+def descent_moves(grid_map: OccupancyMap, plan_radius: float, look_ahead: float) -> _Descent:
+    """The moves of :func:`~rlnav_edu.planning.free_moves` on the grid inflated by ``plan_radius`` [m],
+    grouped per cell as lists for :class:`GoalTables`' walks (cached on the map)."""
+
+    def build() -> _Descent:
+        source, target, diagonal = free_moves(grid_map, 8, plan_radius)
+        h = float(grid_map.resolution)
+        lengths = np.where(diagonal, math.sqrt(2.0) * h, h).tolist()
+        moves: list[tuple[tuple[int, float], ...]] = [()] * (grid_map.n_rows * grid_map.n_cols)
+        starts = [*np.flatnonzero(np.r_[True, source[1:] != source[:-1]]).tolist(), source.size]
+        targets = target.tolist()
+        for begin, end in itertools.pairwise(starts):
+            moves[int(source[begin])] = tuple(zip(targets[begin:end], lengths[begin:end]))
+        return _Descent(moves, clearance_table(grid_map).reshape(-1).tolist(), h, float(look_ahead))
+
+    return grid_map.cached(("descent_moves", float(plan_radius), float(look_ahead)), build)
+
+
 class GoalTables:
-    """The tables of one goal cell: its distance field and every cell's local goal (read-only).
+    """The tables of one goal cell: its distance field, and each cell's local goal when first asked.
+
+    A step needs the local goal of the cell the robot is in, and an episode visits a few
+    dozen cells, so :meth:`local_goal` walks down the field from one cell at a time and
+    remembers what it found (the next cell of each cell walked, the local goal of each
+    cell asked) instead of building the whole table (:attr:`targets`) at every reset.
+    The walk is :func:`local_goal_table`'s for one cell, with the same floating-point
+    operations in the same order, so both give the same cells (tested on every cell).
 
     Attributes
     ----------
@@ -171,23 +214,77 @@ class GoalTables:
     field : ndarray of float64, shape (n_rows, n_cols)
         :func:`~rlnav_edu.planning.distance_field` to the goal cell on the grid inflated by the
         planning radius [m] (``inf`` where blocked or unreachable).
-    targets : ndarray of intp, shape (n_rows * n_cols,)
-        Flat index of every cell's local goal (:func:`local_goal_table`); ``-1`` where unreachable.
     """
 
-    __slots__ = ("_starts", "field", "field_at", "goal_cell", "target_of", "targets")
+    __slots__ = ("_descent", "_next", "_starts", "_table", "_targets", "field", "field_at", "goal_cell")
 
-    def __init__(self, goal_cell: tuple[int, int], field: np.ndarray, targets: np.ndarray) -> None:
+    def __init__(self, goal_cell: tuple[int, int], field: np.ndarray, descent: _Descent | None) -> None:
         field.setflags(write=False)
-        targets.setflags(write=False)
-        self.goal_cell, self.field, self.targets = goal_cell, field, targets
-        # memoryviews: a step reads one entry of each as a Python number, faster than numpy indexing.
+        self.goal_cell, self.field, self._descent = goal_cell, field, descent
+        # a memoryview: a step reads one entry as a Python float, faster than numpy indexing.
         self.field_at = memoryview(field.reshape(-1))
-        self.target_of = memoryview(targets)
+        self._next: dict[int, tuple[int, float]] = {}
+        self._targets: dict[int, int] = {}
         self._starts: dict[float, np.ndarray] = {}
+        self._table: np.ndarray | None = None
 
     def __reduce__(self):  # memoryviews do not pickle: a copy (a world shipped to a process) rebuilds them
-        return GoalTables, (self.goal_cell, self.field, self.targets)
+        return GoalTables, (self.goal_cell, self.field, self._descent)
+
+    def step(self, cell: int) -> tuple[int, float]:
+        """:func:`~rlnav_edu.planning.descent_steps` at one cell: ``(next cell, step length [m])``,
+        ``(-1, 0.0)`` at the goal and where the field is infinite."""
+        found = self._next.get(cell)
+        if found is not None:
+            return found
+        field, descent = self.field_at, self._descent
+        here = field[cell]
+        best, length, best_score = -1, 0.0, -math.inf
+        if 0 < here < math.inf:
+            moves = descent.moves[cell]
+            # descent_steps' rule: of the moves within 1e-9 m of the shortest, the clearest, then the first
+            bound = min([field[neighbour] + step for neighbour, step in moves]) + 1e-9
+            prefer = descent.prefer
+            for neighbour, step in moves:
+                candidate = field[neighbour] + step
+                if candidate <= bound and candidate < math.inf and prefer[neighbour] > best_score:
+                    best, length, best_score = neighbour, step, prefer[neighbour]
+        found = self._next[cell] = (best, length)
+        return found
+
+    def local_goal(self, cell: int) -> int:
+        """Flat index of ``cell``'s local goal, ``look_ahead`` [m] down the field (-1: unreachable)."""
+        target = self._targets.get(cell)
+        if target is None:
+            target = self._targets[cell] = self._walk(cell)
+        return target
+
+    def _walk(self, cell: int) -> int:
+        if self._descent is None or not self.field_at[cell] < math.inf:
+            return -1
+        look_ahead = self._descent.look_ahead
+        target, along = cell, 0.0
+        following, length = self.step(target)
+        for _ in range(self._descent.passes):
+            if following < 0 or along >= look_ahead:
+                break
+            along += length
+            target = following
+            following, length = self.step(target)
+        return target
+
+    @property
+    def targets(self) -> np.ndarray:
+        """Flat index of every cell's local goal (:func:`local_goal_table`, built on first use; read-only)."""
+        if self._table is None:
+            if self._descent is None:
+                table = np.full(self.field.size, -1, dtype=np.intp)
+            else:
+                table, _ = local_goal_table(self.field, self._descent.resolution, self._descent.look_ahead,
+                                            prefer=np.reshape(self._descent.prefer, self.field.shape))
+            table.setflags(write=False)
+            self._table = table
+        return self._table
 
     def cells_at_least(self, distance: float) -> np.ndarray:
         """Flat indices (ascending) of the cells ``distance`` [m] or more from the goal by path."""
@@ -199,11 +296,65 @@ class GoalTables:
         return cells
 
 
+class _FieldStore:
+    """The distance fields of the goals a map has seen, as their move counts (two bytes per free cell).
+
+    :func:`~rlnav_edu.planning.distance_counts` gives every reachable cell's counts ``(n_s, n_d)``
+    of straight and diagonal moves; they are kept packed as ``n_s * base + n_d`` (``base`` one more
+    than the largest ``n_d``) in ``uint16`` (``uint32`` if they do not fit), ``base``'s largest value
+    marking an unreachable cell, and unpacked into the same float64 field
+    (:func:`~rlnav_edu.planning.field_from_counts`). Past :data:`FIELD_STORE_BYTES`, the goal
+    used least recently is dropped.
+    """
+
+    def __init__(self, grid_map: OccupancyMap, plan_radius: float) -> None:
+        self.grid_map, self.plan_radius = grid_map, plan_radius
+        self.cells = np.flatnonzero(~blocked_cells(grid_map, plan_radius).reshape(-1))
+        self.position = np.full(grid_map.n_rows * grid_map.n_cols, -1, dtype=np.intp)
+        self.position[self.cells] = np.arange(self.cells.size)
+        self.packed: OrderedDict[tuple[int, int], tuple[np.ndarray, int]] = OrderedDict()
+        self.nbytes = 0
+
+    def field(self, goal_cell: tuple[int, int]) -> np.ndarray:
+        """The :func:`~rlnav_edu.planning.distance_field` of ``goal_cell`` on the inflated grid."""
+        entry = self.packed.get(goal_cell)
+        if entry is not None:
+            self.packed.move_to_end(goal_cell)
+            return self._unpack(*entry)
+        cells, n_straight, n_diagonal = distance_counts(self.grid_map, goal_cell, 8, self.plan_radius)
+        self._keep(goal_cell, cells, n_straight, n_diagonal)
+        return field_from_counts(self.grid_map, cells, n_straight, n_diagonal)
+
+    def _keep(self, goal_cell, cells, n_straight, n_diagonal) -> None:
+        base = int(n_diagonal.max()) + 1
+        codes = n_straight * base + n_diagonal
+        dtype = np.uint16 if int(codes.max()) < np.iinfo(np.uint16).max else np.uint32
+        packed = np.full(self.cells.size, np.iinfo(dtype).max, dtype=dtype)
+        packed[self.position[cells]] = codes
+        self.packed[goal_cell] = (packed, base)
+        self.nbytes += packed.nbytes
+        while self.nbytes > FIELD_STORE_BYTES and len(self.packed) > 1:
+            dropped, _ = self.packed.popitem(last=False)[1]
+            self.nbytes -= dropped.nbytes
+
+    def _unpack(self, packed: np.ndarray, base: int) -> np.ndarray:
+        cells = self.cells
+        unreachable = packed == np.iinfo(packed.dtype).max
+        if unreachable.any():
+            cells, packed = cells[~unreachable], packed[~unreachable]
+        n_straight, n_diagonal = np.divmod(packed, base)
+        return field_from_counts(self.grid_map, cells, n_straight, n_diagonal)
+
+
 def goal_tables(grid_map: OccupancyMap, goal_cell: tuple[int, int], plan_radius: float,
                 look_ahead: float) -> GoalTables:
     """The :class:`GoalTables` of ``goal_cell`` for a planner inflated by ``plan_radius`` [m] and a local
-    goal ``look_ahead`` [m] ahead, kept on the map for the :data:`GOAL_TABLES_PER_MAP` goal cells
-    used last (a least-recently-used cache: bounded memory, and a goal that comes back costs a lookup).
+    goal ``look_ahead`` [m] ahead.
+
+    Two caches on the map keep a goal that comes back cheap: the tables of the
+    :data:`GOAL_TABLES_PER_MAP` goal cells used last, and the fields of every goal seen, packed
+    (:class:`_FieldStore`, up to :data:`FIELD_STORE_BYTES`: the greenhouse's 5,224 goal cells
+    take about 55 MB). Both drop the goal used least recently first, so memory stays bounded.
 
     Raises ValueError (from :func:`~rlnav_edu.planning.distance_field`) when the inflated grid
     blocks the goal cell.
@@ -213,9 +364,11 @@ def goal_tables(grid_map: OccupancyMap, goal_cell: tuple[int, int], plan_radius:
     if tables is not None:
         recent.move_to_end(goal_cell)
         return tables
-    field = distance_field(grid_map, goal_cell, 8, inflate=plan_radius)
-    targets, _ = local_goal_table(field, grid_map.resolution, look_ahead, prefer=clearance_table(grid_map))
-    tables = recent[goal_cell] = GoalTables(goal_cell, field, targets)
+    radius = float(plan_radius)
+    store = grid_map.cached(("goal_fields", radius), lambda: _FieldStore(grid_map, radius))
+    field = store.field(goal_cell)
+    descent = descent_moves(grid_map, plan_radius, look_ahead)
+    tables = recent[goal_cell] = GoalTables(goal_cell, field, descent)
     while len(recent) > GOAL_TABLES_PER_MAP:
         recent.popitem(last=False)
     return tables
@@ -280,7 +433,7 @@ class LocalGoalWorld(NavWorld):
         x0, y0 = self.map.origin
         self._grid = (float(x0), float(y0), float(self.map.resolution), *self.map.shape)
         no_field = np.full(self.map.shape, math.inf)
-        self._tables = GoalTables((-1, -1), no_field, np.full(no_field.size, -1, dtype=np.intp))
+        self._tables = GoalTables((-1, -1), no_field, None)
         self.local_goal = np.zeros(2)
         self._bearing = 0.0
         self._local_distance = 0.0
@@ -348,7 +501,7 @@ class LocalGoalWorld(NavWorld):
         x, y, theta = self.pose.tolist()
         cell = self._cell_index(x, y)
         snapped = self._snap_list[cell] if cell >= 0 else -1
-        target = self._tables.target_of[snapped] if snapped >= 0 else -1
+        target = self._tables.local_goal(snapped) if snapped >= 0 else -1
         if target >= 0:  # the cell reaches the goal
             lx, ly = self._cell_x[target], self._cell_y[target]
             self.path_distance = self._tables.field_at[snapped]
