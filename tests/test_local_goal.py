@@ -86,3 +86,18 @@ def test_goal_tables_pickle_and_keep_walking():
     cells = np.flatnonzero(np.isfinite(tables.field.reshape(-1)))[::97].tolist()
     assert [copy.local_goal(c) for c in cells] == [tables.local_goal(c) for c in cells]
     assert copy.field_at[cells[0]] == tables.field_at[cells[0]]
+
+
+def test_forgetting_the_goal_tables_frees_them_and_plans_again():
+    from rlnav_edu.maps import load_map
+
+    grid = load_map("greenhouse")  # a map of its own: no other test's tables on it
+    env = world("rlnav_edu/Greenhouse-v0")
+    goal = free_goal_cells(env, 1, seed=6)[0]
+    field = goal_tables(grid, goal, env.plan_radius, env.look_ahead).field
+    goal_tables(grid, goal, env.plan_radius, 0.3)
+    assert local_goal.forget_goal_tables(grid) == 3  # two look-aheads' tables, one packed field
+    store = grid.cached(("goal_fields", float(env.plan_radius)), None)
+    assert not store.packed and store.nbytes == 0
+    assert local_goal.forget_goal_tables(grid) == 0
+    np.testing.assert_array_equal(goal_tables(grid, goal, env.plan_radius, env.look_ahead).field, field)

@@ -7,7 +7,7 @@ parameters (plant rows, aisles, a headland corridor, walls), bundled as the ROS
 map ``grids/greenhouse.pgm`` + ``.yaml``; :class:`Greenhouse` drives the A4WD1
 in it (:class:`~rlnav_edu.worlds.nav.NavWorld` with ``robot="skid_steer"``), sees
 104 LiDAR beams and S1's goal vector, whose local goal is read from a
-:func:`~rlnav_edu.planning.distance_field` to the goal computed once per episode.
+:func:`~rlnav_edu.planning.distance_field` to the episode's goal.
 """
 
 from __future__ import annotations
@@ -181,12 +181,14 @@ class Greenhouse(LocalGoalWorld):
     skid-steer motion (S1 eqs. 1-9, :func:`~rlnav_edu.kinematics.skid_steer`), its
     footprint disk (radius :attr:`~rlnav_edu.kinematics.WheeledRobot.footprint_radius`
     = 0.171 m) and S1's 360° LiDAR (0.02-12 m, σ = 0.01 m) with 104 beams. Each
-    episode computes the distance field to the goal on the grid inflated by the
-    footprint (:func:`~rlnav_edu.planning.distance_field`) and, from it, every
-    cell's *local goal*: the point ``look_ahead`` metres along the shortest
-    collision-free path (:func:`local_goal_table`; the map keeps the tables of the
-    goal cells used last, :func:`~rlnav_edu.worlds.local_goal.goal_tables`, so a goal
-    that comes back costs a lookup). The local goal, its reward and ``info`` are
+    episode's goal has its distance field on the grid inflated by the footprint
+    (:func:`~rlnav_edu.planning.distance_field`) and, read from it, each cell's
+    *local goal*: the point ``look_ahead`` metres along the shortest collision-free
+    path (:meth:`~rlnav_edu.worlds.local_goal.GoalTables.local_goal`, walked the first
+    time the rover is in the cell; :func:`local_goal_table` for every cell at once).
+    The map keeps the fields of the goals it has seen
+    (:func:`~rlnav_edu.worlds.local_goal.goal_tables`), so a goal that comes back
+    costs a lookup. The local goal, its reward and ``info`` are
     :class:`~rlnav_edu.worlds.local_goal.LocalGoalWorld`'s.
 
     ## Action Space

@@ -263,8 +263,9 @@ class HospitalLobby(LocalGoalWorld):
     (:data:`GOAL`) at the ward. The distance field :math:`D` to B on the grid inflated by
     the footprint and a ``margin`` (:func:`~rlnav_edu.planning.distance_field`) and every
     cell's *local goal* (the point ``look_ahead`` metres down it,
-    :func:`~rlnav_edu.worlds.local_goal.local_goal_table`) are computed once per map and goal; the
-    local goal, its reward and ``info`` are :class:`~rlnav_edu.worlds.local_goal.LocalGoalWorld`'s.
+    :meth:`~rlnav_edu.worlds.local_goal.GoalTables.local_goal`, walked when the robot first enters
+    the cell) are kept on the map per goal; the local goal, its reward and ``info`` are
+    :class:`~rlnav_edu.worlds.local_goal.LocalGoalWorld`'s.
 
     ## Action Space
     ``Discrete(8)`` in S0 eq. 8's order (:data:`ACTIONS`), held for ``dt = 0.25`` s: front

@@ -3,11 +3,12 @@
 A *local goal* is the point a fixed look-ahead down the shortest collision-free path
 to the goal (:func:`~rlnav_edu.planning.distance_field` on the grid inflated by the
 footprint and a margin). :func:`local_goal_table` computes it for every cell at once,
+:meth:`GoalTables.local_goal` for one cell when a world first asks (the same cells),
 :func:`snap_table` maps a cell the inflated grid blocks to its nearest free one, and
 :func:`clearance_table` breaks the ties between equally short paths. The greenhouse
 (seed S1) and the hospital lobby (seed S0) read their local goals from these tables
-(:func:`goal_tables`, kept per goal cell) and share the world built on them,
-:class:`LocalGoalWorld`.
+(:func:`goal_tables`: the last goals' tables and every goal's field, packed, kept on the
+map) and share the world built on them, :class:`LocalGoalWorld`.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ from rlnav_edu.worlds._checks import non_negative, positive
 from rlnav_edu.worlds.nav import NavWorld
 
 __all__ = ["FIELD_STORE_BYTES", "GOAL_TABLES_PER_MAP", "GoalTables", "LocalGoalWorld", "clearance_table",
-           "descent_moves", "draw_local_goal", "goal_tables", "local_goal_table", "shared_map", "snap_table"]
+           "descent_moves", "draw_local_goal", "forget_goal_tables", "goal_tables", "local_goal_table",
+           "shared_map", "snap_table"]
 
 #: How many goal cells' :class:`GoalTables` a map keeps per (inflation, look-ahead), least recently
 #: used dropped first: about 0.15 MB each on the greenhouse's 124 x 134 cells.
@@ -372,6 +374,23 @@ def goal_tables(grid_map: OccupancyMap, goal_cell: tuple[int, int], plan_radius:
     while len(recent) > GOAL_TABLES_PER_MAP:
         recent.popitem(last=False)
     return tables
+
+
+def forget_goal_tables(grid_map: OccupancyMap) -> int:
+    """Drop every goal's tables and packed field that :func:`goal_tables` keeps on ``grid_map`` (its
+    memory back; the next reset with each goal plans again). Returns the number of goals dropped."""
+    dropped = 0
+    for key in grid_map.cached_keys():
+        if key[0] == "local_goal_tables":
+            recent = grid_map.cached(key, OrderedDict)
+            dropped += len(recent)
+            recent.clear()
+        elif key[0] == "goal_fields":
+            store = grid_map.cached(key, lambda: None)
+            dropped += len(store.packed)
+            store.packed.clear()
+            store.nbytes = 0
+    return dropped
 
 
 def _cell_centres(grid_map: OccupancyMap) -> tuple[list[float], list[float]]:

@@ -16,8 +16,9 @@ enabled the vector test also times the ``VECTOR_ENVS`` greenhouses and ``Nav-v0`
 alternating rounds (``INTERLEAVED_ROUNDS`` each, so a drift of the host's speed hits both alike),
 prints both medians in steps/s and their ratio, and stores them in ``extra_info``. The
 ``greenhouse-random-rollout`` group times random actions through ``gymnasium.make`` (an episode
-ends every ~9 steps, each reset draws a new goal) beside the same actions with a fixed goal
-(resets that need no new distance field: the step loop's ceiling).
+ends every ~9 steps, each reset draws a new goal): with the goals' fields already kept, with every
+field planned afresh, and with a fixed goal (resets that need no new field: the step loop's
+ceiling). ``greenhouse-distance-field`` times ten distance fields, fast and readable.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ import numpy as np
 import pytest
 
 import rlnav_edu  # noqa: F401  (registers the environments)
+from rlnav_edu.planning import distance_field, distance_field_reference
+from rlnav_edu.worlds.local_goal import forget_goal_tables
 from tests.benchmarks.rollout import interleaved_ratio, replay
 
 N_STEPS = 5_000
@@ -128,11 +131,47 @@ def test_bench_greenhouse_v0_reset(benchmark):
 @pytest.mark.benchmark(group="greenhouse-random-rollout")
 def test_bench_greenhouse_v0_random_actions(benchmark):
     """Random actions through ``gymnasium.make``: an episode ends every ~9 steps and every reset
-    draws a new goal, so this times resets (the goal's distance field and local-goal table,
-    :func:`~rlnav_edu.worlds.local_goal.goal_tables`) as much as steps. steps/s = ``N_STEPS / mean``."""
+    draws a new goal. Every round replays the same episodes, so from the second round on each goal's
+    field comes from the map's packed store (:func:`~rlnav_edu.worlds.local_goal.goal_tables`): the
+    rollout of a long run, once the goals have been seen. steps/s = ``N_STEPS / mean``."""
     env = gym.make("rlnav_edu/Greenhouse-v0")
     actions = np.random.default_rng(0).integers(0, 5, N_STEPS).tolist()
     assert benchmark(replay, env, actions) > N_STEPS // 50
+
+
+@pytest.mark.benchmark(group="greenhouse-random-rollout")
+def test_bench_greenhouse_v0_random_actions_first_visits(benchmark):
+    """The same rollout with the map's goal tables forgotten before every round
+    (:func:`~rlnav_edu.worlds.local_goal.forget_goal_tables`), so every new goal plans its distance
+    field (scipy's Dijkstra): the first episodes of a fresh process."""
+    env = gym.make("rlnav_edu/Greenhouse-v0")
+    actions = np.random.default_rng(0).integers(0, 5, N_STEPS).tolist()
+
+    def forget() -> None:
+        forget_goal_tables(env.unwrapped.map)
+
+    assert benchmark.pedantic(replay, (env, actions), setup=forget, rounds=5, iterations=1) > N_STEPS // 50
+
+
+@pytest.mark.benchmark(group="greenhouse-distance-field")
+def test_bench_distance_field(benchmark):
+    """One greenhouse distance field (5,224 free cells): scipy's Dijkstra with the counts decoded."""
+    env = gym.make("rlnav_edu/Greenhouse-v0").unwrapped
+    goals = held_out_goals(env)
+    benchmark(lambda: [distance_field(env.map, goal, 8, inflate=env.plan_radius) for goal in goals])
+
+
+@pytest.mark.benchmark(group="greenhouse-distance-field")
+def test_bench_distance_field_reference(benchmark):
+    """The same fields by the readable twin (a heap Dijkstra in Python): the baseline of the one above."""
+    env = gym.make("rlnav_edu/Greenhouse-v0").unwrapped
+    goals = held_out_goals(env)
+    benchmark(lambda: [distance_field_reference(env.map, goal, 8, inflate=env.plan_radius) for goal in goals])
+
+
+def held_out_goals(env, n: int = 10) -> list[tuple[int, int]]:
+    """The goal cells of the first ``n`` held-out pairs."""
+    return [env.map.world_to_cell(row[3], row[4]) for row in env.eval_pairs[:n]]
 
 
 @pytest.mark.benchmark(group="greenhouse-random-rollout")
