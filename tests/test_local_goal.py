@@ -28,7 +28,8 @@ def free_goal_cells(env, n: int, seed: int) -> list[tuple[int, int]]:
 def test_the_local_goal_of_every_cell_is_the_tables(env_id):
     """Walking one cell at a time (GoalTables.local_goal) gives local_goal_table's cell, on every cell."""
     env = world(env_id)
-    for goal in free_goal_cells(env, 3, seed=1):
+    fixed = [] if env.goal is None else [env.map.world_to_cell(*env.goal)]  # the hospital's B
+    for goal in fixed + free_goal_cells(env, 3, seed=1):
         tables = goal_tables(env.map, goal, env.plan_radius, env.look_ahead)
         table, _ = local_goal_table(tables.field, env.map.resolution, env.look_ahead,
                                     prefer=clearance_table(env.map))
