@@ -4,7 +4,7 @@ r"""Distance fields on an occupancy grid: the shortest-path distance from every 
   a heap: the algorithm as a textbook writes it, and the twin the fast version is tested
   against;
 * :func:`distance_field` — the same field, bit for bit, by scipy's compiled Dijkstra on a
-  graph of the free cells built once per map (about 20x faster on the greenhouse, so a
+  graph of the free cells built once per map (about 40x faster on the greenhouse, so a
   world can afford a new goal every episode);
 * :func:`free_moves` — the moves both search: the 4 straight neighbours and the 4
   diagonals that cut no corner;
@@ -174,6 +174,7 @@ def _dijkstra_counts(grid: OccupancyMap, goal: Cell, connectivity: int, inflate:
                 counts[(r, c)], best[(r, c)] = (n_s, n_d), length
                 heapq.heappush(heap, (length, (r, c)))
     return counts
+
 
 # The fast version's diagonal weight: M / 2**31 with M the odd integer nearest sqrt(2) 2**31.
 _SCALE_BITS = 31
