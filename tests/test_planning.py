@@ -412,9 +412,11 @@ def test_a_map_too_large_for_the_scaled_weight_falls_back_on_the_reference(monke
     goal = tuple(int(v) for v in np.argwhere(~grid.occupied)[10])
     fast = distance_field(grid, goal, 8)
     monkeypatch.setattr(fields, "_MAX_FAST_CELLS", 3)
+    grid = load_map("four-rooms")  # a fresh map: the graph built above is cached on the first one
     np.testing.assert_array_equal(distance_field(grid, goal, 8), fast)
     cells, n_straight, n_diagonal = distance_counts(grid, goal, 8)
     np.testing.assert_array_equal(field_from_counts(grid, cells, n_straight, n_diagonal), fast)
+    assert grid.cached(("distance_field_graph", 0.0, 8), lambda: "not built") is None  # no scipy graph
 
 
 def test_the_scaled_diagonal_weight_ranks_paths_as_sqrt_2():

@@ -190,13 +190,15 @@ _MAX_FAST_CELLS = math.isqrt(int(_SCALE / (1 + _ROOT2)))
 def _field_graph(grid: OccupancyMap, connectivity: int, inflate: float):
     """(cells, node_of, matrix): the free cells, their node numbers (-1 when blocked) and scipy's
     sparse graph of :func:`free_moves` (straight weight 1, diagonal weight ``_DIAGONAL_WEIGHT``),
-    cached on the map."""
+    cached on the map; ``None`` on a map of more than ``_MAX_FAST_CELLS`` free cells."""
 
     def build():
         from scipy.sparse import csr_array  # imported here: only a world that plans pays for scipy
 
-        source, target, diagonal = free_moves(grid, connectivity, inflate)
         cells = np.flatnonzero(~blocked_cells(grid, inflate).reshape(-1))
+        if cells.size > _MAX_FAST_CELLS:
+            return None
+        source, target, diagonal = free_moves(grid, connectivity, inflate)
         node_of = np.full(grid.n_rows * grid.n_cols, -1, dtype=np.intp)
         node_of[cells] = np.arange(cells.size)
         weights = np.where(diagonal, _DIAGONAL_WEIGHT, 1.0)
@@ -291,13 +293,14 @@ def field_from_counts(map: OccupancyMap | str, cells: np.ndarray, n_straight: np
 
 
 def _counts(grid: OccupancyMap, goal: Cell, connectivity: int, inflate: float):
-    cells, node_of, matrix = _field_graph(grid, connectivity, inflate)
-    if cells.size > _MAX_FAST_CELLS:
+    graph = _field_graph(grid, connectivity, inflate)
+    if graph is None:
         found = _dijkstra_counts(grid, goal, connectivity, inflate)
         counts = sorted((row * grid.n_cols + col, n_s, n_d) for (row, col), (n_s, n_d) in found.items())
         return tuple(np.array(column, dtype=np.int64) for column in zip(*counts))
     from scipy.sparse.csgraph import dijkstra
 
+    cells, node_of, matrix = graph
     length = dijkstra(matrix, indices=int(node_of[goal[0] * grid.n_cols + goal[1]]), min_only=True)
     reached = np.isfinite(length)
     if not reached.all():

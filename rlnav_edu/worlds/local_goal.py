@@ -183,9 +183,10 @@ class _Descent:
 
 def descent_moves(grid_map: OccupancyMap, plan_radius: float, look_ahead: float) -> _Descent:
     """The moves of :func:`~rlnav_edu.planning.free_moves` on the grid inflated by ``plan_radius`` [m],
-    grouped per cell as lists for :class:`GoalTables`' walks (cached on the map)."""
+    grouped per cell as lists for :class:`GoalTables`' walks, with the tie-break scores; built once
+    per map and inflation (cached on the map) and shared by every look-ahead."""
 
-    def build() -> _Descent:
+    def build() -> tuple[list, list]:
         source, target, diagonal = free_moves(grid_map, 8, plan_radius)
         h = float(grid_map.resolution)
         lengths = np.where(diagonal, math.sqrt(2.0) * h, h).tolist()
@@ -194,9 +195,10 @@ def descent_moves(grid_map: OccupancyMap, plan_radius: float, look_ahead: float)
         targets = target.tolist()
         for begin, end in itertools.pairwise(starts):
             moves[int(source[begin])] = tuple(zip(targets[begin:end], lengths[begin:end]))
-        return _Descent(moves, clearance_table(grid_map).reshape(-1).tolist(), h, float(look_ahead))
+        return moves, clearance_table(grid_map).reshape(-1).tolist()
 
-    return grid_map.cached(("descent_moves", float(plan_radius), float(look_ahead)), build)
+    moves, prefer = grid_map.cached(("descent_moves", float(plan_radius)), build)
+    return _Descent(moves, prefer, float(grid_map.resolution), float(look_ahead))
 
 
 class GoalTables:
